@@ -1,8 +1,10 @@
 #include "pose_aware_depth/core/model_input.h"
 
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <sstream>
+#include <vector>
 
 #include <opencv2/imgproc.hpp>
 
@@ -15,6 +17,61 @@ namespace {
 bool sameIntrinsics(const CameraIntrinsics& a, const CameraIntrinsics& b) {
   return a.fx == b.fx && a.fy == b.fy && a.cx == b.cx && a.cy == b.cy && a.width == b.width &&
          a.height == b.height;
+}
+
+// Area (box) shrink by an integer factor f in both axes, 8-bit, 3 channels: each output pixel is the
+// rounded mean of its f x f source block, which is what INTER_AREA computes for such a factor (ties
+// may round the other way, so values differ from OpenCV's by at most one level). OpenCV's generic
+// area path takes 4x longer at the nodelet's common 640x480 -> 160x120; this loop auto-vectorises.
+// kF > 0: the factor as a compile-time constant, so the divisions become multiplications (the common
+// factors 2, 3, 4, 6, 8); kF == 0: any factor f, with runtime divisions.
+template <int kF>
+void boxShrinkImpl(const cv::Mat& src, int f_runtime, cv::Mat& dst) {
+  const int f = kF > 0 ? kF : f_runtime;
+  const int w = src.cols / f, h = src.rows / f;
+  dst.create(h, w, CV_8UC3);
+  const int n = src.cols * 3;
+  std::vector<std::uint16_t> acc(static_cast<std::size_t>(n));  // f * f * 255 fits for f <= 16
+  const std::uint32_t area = static_cast<std::uint32_t>(f * f), half = area / 2;
+  for (int v = 0; v < h; ++v) {
+    const unsigned char* p = src.ptr<unsigned char>(v * f);
+    for (int i = 0; i < n; ++i) acc[i] = p[i];
+    for (int r = 1; r < f; ++r) {
+      p = src.ptr<unsigned char>(v * f + r);
+      for (int i = 0; i < n; ++i) acc[i] = static_cast<std::uint16_t>(acc[i] + p[i]);
+    }
+    unsigned char* o = dst.ptr<unsigned char>(v);
+    for (int u = 0; u < w; ++u) {
+      const std::uint16_t* a = &acc[static_cast<std::size_t>(u) * f * 3];
+      std::uint32_t s0 = 0, s1 = 0, s2 = 0;
+      for (int k = 0; k < f; ++k) {
+        s0 += a[3 * k];
+        s1 += a[3 * k + 1];
+        s2 += a[3 * k + 2];
+      }
+      o[3 * u] = static_cast<unsigned char>((s0 + half) / area);
+      o[3 * u + 1] = static_cast<unsigned char>((s1 + half) / area);
+      o[3 * u + 2] = static_cast<unsigned char>((s2 + half) / area);
+    }
+  }
+}
+
+void boxShrink(const cv::Mat& src, int f, cv::Mat& dst) {
+  switch (f) {
+    case 2: return boxShrinkImpl<2>(src, f, dst);
+    case 3: return boxShrinkImpl<3>(src, f, dst);
+    case 4: return boxShrinkImpl<4>(src, f, dst);
+    case 6: return boxShrinkImpl<6>(src, f, dst);
+    case 8: return boxShrinkImpl<8>(src, f, dst);
+    default: return boxShrinkImpl<0>(src, f, dst);
+  }
+}
+
+/// The integer factor f with src = f * dst in both axes, or 0.
+int integerShrinkFactor(const cv::Size& src, const cv::Size& dst) {
+  if (dst.width <= 0 || dst.height <= 0 || src.width % dst.width != 0 || src.height % dst.height != 0) return 0;
+  const int f = src.width / dst.width;
+  return (f >= 2 && f <= 16 && src.height / dst.height == f) ? f : 0;
 }
 
 void checkSpec(const ModelInputSpec& spec) {
@@ -71,19 +128,26 @@ bool ModelInputBuilder::build(const cv::Mat& rgb, const CameraIntrinsics& source
     const cv::Mat cropped = rgb(cv::Rect(geometry_.crop.x, geometry_.crop.y, geometry_.crop.width,
                                          geometry_.crop.height));
     const bool shrinking = spec_.width < cropped.cols || spec_.height < cropped.rows;
-    if (cropped.cols == spec_.width && cropped.rows == spec_.height) {
-      resized_ = cropped;
-    } else {
-      // INTER_AREA anti-aliases when shrinking; both are pixel-centre aligned (CONVENTIONS.md).
-      cv::resize(cropped, resized_, cv::Size(spec_.width, spec_.height), 0, 0,
-                 shrinking ? cv::INTER_AREA : cv::INTER_LINEAR);
+    const int factor = integerShrinkFactor(cropped.size(), cv::Size(spec_.width, spec_.height));
+    // `scaled` may view the caller's image; resized_ never does, so a later resize into resized_
+    // cannot write into a caller's buffer.
+    cv::Mat scaled = cropped;
+    if (cropped.cols != spec_.width || cropped.rows != spec_.height) {
+      if (factor > 0) {
+        boxShrink(cropped, factor, resized_);
+      } else {
+        // INTER_AREA anti-aliases when shrinking; both are pixel-centre aligned (CONVENTIONS.md).
+        cv::resize(cropped, resized_, cv::Size(spec_.width, spec_.height), 0, 0,
+                   shrinking ? cv::INTER_AREA : cv::INTER_LINEAR);
+      }
+      scaled = resized_;
     }
     constexpr float kScale = 2.0f / 255.0f;
     float* r = out;
     float* g = out + plane;
     float* b = out + 2 * plane;
     for (int v = 0; v < spec_.height; ++v) {
-      const unsigned char* p = resized_.ptr<unsigned char>(v);
+      const unsigned char* p = scaled.ptr<unsigned char>(v);
       const std::size_t row = static_cast<std::size_t>(v) * spec_.width;
       for (int u = 0; u < spec_.width; ++u) {
         r[row + u] = p[3 * u] * kScale - 1.0f;
@@ -135,9 +199,17 @@ cv::Mat depthToSource(const cv::Mat& model_depth, const ModelGeometry& geometry)
   if (model_depth.type() != CV_32FC1 || model_depth.empty()) {
     throw InputError("predicted depth must be a non-empty 32-bit float, one-channel image");
   }
-  cv::Mat out(geometry.source.height, geometry.source.width, CV_32FC1,
-              cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
-  cv::Mat roi = out(cv::Rect(geometry.crop.x, geometry.crop.y, geometry.crop.width, geometry.crop.height));
+  cv::Mat out(geometry.source.height, geometry.source.width, CV_32FC1);
+  const cv::Rect crop(geometry.crop.x, geometry.crop.y, geometry.crop.width, geometry.crop.height);
+  // NaN only outside the crop: filling the whole image first would write every pixel twice.
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  if (crop.y > 0) out.rowRange(0, crop.y).setTo(nan);
+  if (crop.y + crop.height < out.rows) out.rowRange(crop.y + crop.height, out.rows).setTo(nan);
+  if (crop.x > 0) out(cv::Rect(0, crop.y, crop.x, crop.height)).setTo(nan);
+  if (crop.x + crop.width < out.cols) {
+    out(cv::Rect(crop.x + crop.width, crop.y, out.cols - crop.x - crop.width, crop.height)).setTo(nan);
+  }
+  cv::Mat roi = out(crop);
   if (model_depth.cols == roi.cols && model_depth.rows == roi.rows) {
     model_depth.copyTo(roi);
   } else {

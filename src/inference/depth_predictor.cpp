@@ -1,3 +1,4 @@
+#include <cmath>
 #include "pose_aware_depth/inference/depth_predictor.h"
 
 #include <algorithm>
@@ -28,7 +29,7 @@ struct DepthPredictor::Impl {
   std::vector<float> input;
 };
 
-DepthPredictor::DepthPredictor(const std::string& model_path) : impl_(new Impl) {
+DepthPredictor::DepthPredictor(const std::string& model_path, double ceiling_m) : impl_(new Impl) {
   impl_->path = model_path;
   impl_->module = loadModelWithContract(model_path, &impl_->contract);
   const ModelContract& c = impl_->contract;
@@ -57,7 +58,14 @@ DepthPredictor::DepthPredictor(const std::string& model_path) : impl_(new Impl) 
       << c.input_height << "x" << c.input_width;
     throw ModelLoadError(s.str());
   }
-  impl_->builder.reset(new ModelInputBuilder(c.inputSpec()));
+  // TorchScript's profiling executor runs the graph unoptimised, then profiles, then optimises:
+  // the first forwards are 5-15x slower than the steady state. Pay them here, not on a live frame.
+  for (int i = 1; i < kWarmupForwards; ++i) {
+    impl_->module.forward({torch::zeros({1, c.input_channels, c.input_height, c.input_width})});
+  }
+  ModelInputSpec spec = c.inputSpec();
+  if (std::isfinite(ceiling_m) && ceiling_m > 0.0) spec.ceiling_m = ceiling_m;
+  impl_->builder.reset(new ModelInputBuilder(spec));
   impl_->input.resize(impl_->builder->floatCount());
 }
 
@@ -65,6 +73,7 @@ DepthPredictor::~DepthPredictor() = default;
 
 const ModelContract& DepthPredictor::contract() const { return impl_->contract; }
 const std::string& DepthPredictor::path() const { return impl_->path; }
+double DepthPredictor::ceiling() const { return impl_->builder->spec().ceiling_m; }
 
 void DepthPredictor::forwardNormalised(const float* input, int count, float* output) {
   const ModelContract& c = impl_->contract;

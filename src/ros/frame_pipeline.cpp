@@ -7,9 +7,7 @@
 #include <sstream>
 
 #include "pose_aware_depth/core/cpp_encoder.h"
-#include "pose_aware_depth/core/depth_normalisation.h"
 #include "pose_aware_depth/core/error.h"
-#include "pose_aware_depth/core/model_input.h"
 #include "pose_aware_depth/inference/pose_regressor.h"
 
 namespace pose_aware_depth {
@@ -183,33 +181,9 @@ FramePipeline::FramePipeline(const FramePipelineConfig& config) : config_(config
   config_.pose.gravity_frame = stripSlash(config_.pose.gravity_frame);
   config_.pose.floor_frame = stripSlash(config_.pose.floor_frame);
   config_.pose.validate();
-  predictor_.reset(new DepthPredictor(config_.model_path));
-  const ModelContract& c = predictor_->contract();
-  ceiling_m_ = c.ceiling_m;
-  if (std::isfinite(config_.ceiling_m) && config_.ceiling_m > 0.0 && config_.ceiling_m != c.ceiling_m) {
-    ceiling_m_ = config_.ceiling_m;
-    ceiling_override_ = c.usesPose();
-  }
-  if (ceiling_override_) {
-    // The override path rebuilds the model input with another C and de-normalises with the core's
-    // [1, 10] m mapping; a model trained for another range would be mis-scaled by it.
-    if (c.depth_min_m != kMinDepthM || c.depth_max_m != kMaxDepthM) {
-      std::ostringstream s;
-      s << "ceiling_height " << config_.ceiling_m << " m: overriding the ceiling needs a model with the "
-        << kMinDepthM << "-" << kMaxDepthM << " m depth range; '" << config_.model_path << "' has "
-        << c.depth_min_m << "-" << c.depth_max_m << " m. Leave ceiling_height unset (use the contract's "
-        << c.ceiling_m << " m)";
-      throw InputError(s.str());
-    }
-    ModelInputSpec spec;
-    spec.width = c.input_width;
-    spec.height = c.input_height;
-    spec.encoding = c.pose_encoding;
-    spec.ceiling_m = ceiling_m_;
-    spec.clip_tau_m = c.clip_tau_m;
-    override_builder_.reset(new ModelInputBuilder(spec));
-    override_input_.resize(override_builder_->floatCount());
-  }
+  predictor_.reset(new DepthPredictor(config_.model_path, config_.ceiling_m));
+  ceiling_m_ = predictor_->ceiling();
+  ceiling_override_ = usesPose() && ceiling_m_ != predictor_->contract().ceiling_m;
   if (usesPose() && config_.pose.source == PoseSourceKind::kPredicted) {
     if (config_.pose_model_path.empty()) {
       throw InputError("pose_source predicted needs pose_model_path (a pose regressor made by "
@@ -431,26 +405,6 @@ FramePipeline::RawPose FramePipeline::lookupPose(const FrameInput& in, const TfL
 
 // ---- the frame -----------------------------------------------------------------------------------
 
-DepthPrediction FramePipeline::predictWithOverride(const FrameInput& in, const CameraPose& pose) {
-  const ModelContract& c = predictor_->contract();
-  DepthPrediction out;
-  out.pose_used = true;
-  out.pose_outside_room = override_builder_->build(in.rgb, in.intrinsics, &pose, override_input_.data());
-  const ModelGeometry& geo = override_builder_->geometry();
-  cv::Mat normalised(c.input_height, c.input_width, CV_32FC1);
-  predictor_->forwardNormalised(override_input_.data(), 1, normalised.ptr<float>());
-  out.model_depth = denormaliseDepthImage(normalised);
-  out.model_intrinsics = geo.model;
-  if (config_.output_resolution == OutputResolution::kModel) {
-    out.depth = out.model_depth;
-    out.intrinsics = geo.model;
-  } else {
-    out.depth = depthToSource(out.model_depth, geo);
-    out.intrinsics = in.intrinsics;
-  }
-  return out;
-}
-
 FrameResult FramePipeline::process(const FrameInput& in, const TfLookup* tf, bool want_cpp_map) {
   FrameResult r;
   if (last_width_ != 0 && (in.intrinsics.width != last_width_ || in.intrinsics.height != last_height_)) {
@@ -519,9 +473,7 @@ FrameResult FramePipeline::process(const FrameInput& in, const TfLookup* tf, boo
 
   const auto t_predict = Clock::now();
   const DepthPrediction pred =
-      ceiling_override_ ? predictWithOverride(in, pose)
-                        : predictor_->predict(in.rgb, in.intrinsics, usesPose() ? &pose : nullptr,
-                                              config_.output_resolution);
+      predictor_->predict(in.rgb, in.intrinsics, usesPose() ? &pose : nullptr, config_.output_resolution);
   r.predict_ms = msSince(t_predict);
   r.depth = pred.depth;
   r.intrinsics = pred.intrinsics;

@@ -3,6 +3,7 @@
 // NaN outside the centre crop, RGB-only and pose models, and every load error path.
 #include <cmath>
 #include <iostream>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -159,6 +160,38 @@ TEST(DepthPredictor, PoseChannelEqualsCoreEncoderForCroppedScaledIntrinsics) {
     cv::minMaxLoc(p.pose_map, &lo, &hi);
     EXPECT_GT(hi - lo, 0.05);
   }
+}
+
+// A ceiling override changes the C of the pose channel (and nothing else); NaN or <= 0 keeps the
+// contract's. The override's map is the core encoder's at that C, to the same 1e-6 as above.
+TEST(DepthPredictor, CeilingOverrideReachesThePoseChannel) {
+  const CameraIntrinsics source = CameraIntrinsics::centred(64, 48, 60.0);
+  const CameraPose pose{100 * kDeg, -3 * kDeg, 1.2};
+  const cv::Mat rgb = randomRgb(64, 48, 2);
+  DepthPredictor contract_c(models().cpp);
+  DepthPredictor nan_c(models().cpp, std::numeric_limits<double>::quiet_NaN());
+  DepthPredictor zero_c(models().cpp, 0.0);
+  DepthPredictor low_c(models().cpp, 2.2);
+  EXPECT_EQ(nan_c.ceiling(), contract_c.contract().ceiling_m);
+  EXPECT_EQ(zero_c.ceiling(), contract_c.contract().ceiling_m);
+  EXPECT_EQ(low_c.ceiling(), 2.2);
+  const DepthPrediction a = contract_c.predict(rgb, source, &pose);
+  const DepthPrediction b = low_c.predict(rgb, source, &pose);
+  CppEncoderOptions opt;
+  opt.ceiling_m = 2.2;
+  const CppMap want = CppEncoder(a.model_intrinsics, opt).encode(pose);
+  double max_diff = 0.0;
+  cv::Mat diff;
+  cv::absdiff(b.pose_map, want.planes[0], diff);
+  cv::minMaxLoc(diff, nullptr, &max_diff);
+  EXPECT_LE(max_diff, 1e-6);
+  // Upward rays hit the lower ceiling sooner: the maps differ, and so does the depth.
+  cv::absdiff(a.pose_map, b.pose_map, diff);
+  cv::minMaxLoc(diff, nullptr, &max_diff);
+  EXPECT_GT(max_diff, 1e-3);
+  cv::absdiff(a.model_depth, b.model_depth, diff);
+  cv::minMaxLoc(diff, nullptr, &max_diff);
+  EXPECT_GT(max_diff, 0.0);
 }
 
 TEST(DepthPredictor, InputResolutionOutputIsNaNOutsideTheCropOnly) {

@@ -5,6 +5,7 @@
 // to metres, resize back to the input resolution (NaN outside the crop).
 //
 // No Torch header is included here: the ROS layer and the tools compile without them.
+#include <limits>
 #include <memory>
 #include <string>
 
@@ -47,12 +48,21 @@ class DepthPredictor {
  public:
   /// Loads a TorchScript depth model and checks it: the contract must be present and consistent and
   /// a forward on zeros must return N x 1 x H x W. Throws ModelLoadError naming the path and reason.
-  explicit DepthPredictor(const std::string& model_path);
+  /// Then warms the network up (kWarmupForwards forwards in all), so the first camera frame does not
+  /// pay TorchScript's profiling and optimising runs (300 ms and 75 ms for the default model).
+  /// ceiling_m: the CPP ceiling C of the pose channels, m, for rooms unlike the training rooms; NaN or
+  /// <= 0 keeps the contract's (what the model was trained with). Only the encoder's C changes.
+  explicit DepthPredictor(const std::string& model_path,
+                          double ceiling_m = std::numeric_limits<double>::quiet_NaN());
   ~DepthPredictor();
   DepthPredictor(const DepthPredictor&) = delete;
   DepthPredictor& operator=(const DepthPredictor&) = delete;
 
+  static constexpr int kWarmupForwards = 3;
+
   const ModelContract& contract() const;
+  /// The CPP ceiling C in use, m: the constructor's override or the contract's.
+  double ceiling() const;
   const std::string& path() const;
   bool needsPose() const { return contract().usesPose(); }
 

@@ -6,7 +6,7 @@
 //
 // Built only on the layers below (no formula of its own): ImuGravityEstimator for IMU gravity,
 // poseFromGravityAlignedTransforms for tf, DepthPredictor / PoseRegressor for the networks, the core
-// CppEncoder for the published CPP map, the core model-input helpers for the ceiling override.
+// CppEncoder for the published CPP map (a ceiling override goes to the predictor's encoder).
 //
 // Frames and units: CONVENTIONS.md. Stamps are ros::Time (header stamps; simulated time is fine).
 // Pitch and roll in radians, heights in metres, ages in seconds, timeouts in seconds of wall time.
@@ -33,7 +33,6 @@
 namespace pose_aware_depth {
 
 class CppEncoder;
-class ModelInputBuilder;
 class PoseRegressor;
 
 /// Where pitch and roll come from (ROS parameter `pose_source`).
@@ -137,8 +136,7 @@ class FramePipeline {
  public:
   /// Loads the model(s) and checks the configuration: ModelLoadError (naming the path and the reason)
   /// for a missing, corrupt or contract-less model; InputError naming the parameter for a bad setting
-  /// (e.g. pose_source predicted without pose_model_path, a ceiling override on a model whose depth
-  /// range differs from [1, 10] m).
+  /// (e.g. pose_source predicted without pose_model_path).
   explicit FramePipeline(const FramePipelineConfig& config);
   ~FramePipeline();
   FramePipeline(const FramePipeline&) = delete;
@@ -174,15 +172,12 @@ class FramePipeline {
   bool heightAt(const FrameInput& in, const TfLookup* tf, double* height, double* age, PoseIssue* issue);
   bool updateCameraFromImu(const FrameInput& in, const TfLookup* tf, PoseIssue* issue);
   void waitForImu(const ros::Time& stamp);
-  DepthPrediction predictWithOverride(const FrameInput& in, const CameraPose& pose);
 
   FramePipelineConfig config_;
   std::unique_ptr<DepthPredictor> predictor_;
   std::unique_ptr<PoseRegressor> regressor_;
   double ceiling_m_ = 3.0;
   bool ceiling_override_ = false;
-  std::unique_ptr<ModelInputBuilder> override_builder_;
-  std::vector<float> override_input_;
 
   ImuGravityEstimator imu_;
   mutable std::mutex imu_mutex_;

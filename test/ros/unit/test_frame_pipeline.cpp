@@ -332,9 +332,8 @@ TEST_F(FramePipelineTest, RgbOnlyModelRunsWithoutAPose) {
 }
 
 // ceiling_height override: a model whose contract says C = 3 run with C = 2.5 must equal the same
-// weights with C = 2.5 in the contract (made with one seed). Measured max difference 1e-6 m at the
-// input resolution, < 5e-7 m at the model's (the predictor de-normalises in float, the core in double:
-// float rounding only); bound 1e-5 m.
+// weights with C = 2.5 in the contract (made with one seed): the override only changes the encoder's C,
+// so both run the very same steps and agree exactly.
 TEST_F(FramePipelineTest, CeilingOverrideEqualsAModelWithThatCeiling) {
   FramePipelineConfig over = configFor("tiny_cpp.pt", PoseSourceKind::kFixed);
   over.ceiling_m = 2.5;
@@ -357,7 +356,7 @@ TEST_F(FramePipelineTest, CeilingOverrideEqualsAModelWithThatCeiling) {
     double mx = 0.0;
     cv::minMaxLoc(cv::abs(ra.depth - rb.depth), nullptr, &mx);
     RecordProperty(res == OutputResolution::kInput ? "override_diff_input_m" : "override_diff_model_m", std::to_string(mx));
-    EXPECT_LT(mx, 1e-5);
+    EXPECT_EQ(mx, 0.0);
     cv::minMaxLoc(cv::abs(ra.cpp_map - rb.cpp_map), nullptr, &mx);
     EXPECT_EQ(mx, 0.0);
     EXPECT_EQ(ra.intrinsics.fx, rb.intrinsics.fx);
@@ -365,15 +364,23 @@ TEST_F(FramePipelineTest, CeilingOverrideEqualsAModelWithThatCeiling) {
   // Overriding with the contract's own value is no override.
   over.ceiling_m = 3.0;
   EXPECT_FALSE(FramePipeline(over).ceilingOverridden());
-  // A model with another depth range cannot take the override (the core de-normalises to 1-10 m).
+  // A model with another depth range takes the override too (its own contract de-normalises), and
+  // the override reaches its input: the depth differs from the same model at the contract's C.
   over.ceiling_m = 2.5;
   over.model_path = modelPath("tiny_range.pt");
-  try {
-    FramePipeline p(over);
-    FAIL() << "expected InputError";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("ceiling_height"), std::string::npos) << e.what();
-  }
+  FramePipeline ranged(over);
+  EXPECT_TRUE(ranged.ceilingOverridden());
+  FramePipelineConfig plain = over;
+  plain.ceiling_m = std::numeric_limits<double>::quiet_NaN();
+  FramePipeline unranged(plain);
+  const FrameInput in = inputOf(camera_->frame(3.0), camera_->intrinsics());
+  const FrameResult r1 = ranged.process(in, nullptr, false), r2 = unranged.process(in, nullptr, false);
+  ASSERT_EQ(r1.outcome, FrameOutcome::kDepth);
+  ASSERT_EQ(r2.outcome, FrameOutcome::kDepth);
+  EXPECT_EQ(countFinite(r1.depth), countFinite(r2.depth));
+  double mx = 0.0;
+  cv::minMaxLoc(cv::abs(r1.depth - r2.depth), nullptr, &mx);
+  EXPECT_GT(mx, 1e-4);
 }
 
 TEST_F(FramePipelineTest, ModelResolutionUsesTheModelIntrinsics) {
