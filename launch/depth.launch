@@ -8,7 +8,7 @@
 
   Topics (relative to the camera namespace): subscribes $(arg image) and its sibling camera_info,
   $(arg imu) (pose_source imu); publishes depth/image, depth/camera_info, pose_prior, cpp_map and,
-  with points:=true, depth/points. See docs/NODELET.md.
+  with points:=true, depth/points. See the README, "Nodes".
 -->
 <launch>
   <arg name="camera" default="camera" doc="camera namespace; every topic below is relative to it"/>
@@ -19,6 +19,7 @@
   <arg name="pose_source" default="imu" doc="imu | tf | fixed | predicted"/>
   <arg name="config" default="$(find pose_aware_depth)/config/default.yaml" doc="parameter file"/>
   <arg name="output_resolution" default="input" doc="input | model"/>
+  <arg name="num_threads" default="" doc="LibTorch threads (empty: the config file's num_threads)"/>
   <arg name="external_manager" default="false" doc="true: load into the manager named by `manager`"/>
   <arg name="manager" default="depth_manager" doc="nodelet manager name (relative to the camera namespace)"/>
   <arg name="num_worker_threads" default="4" doc="callback threads of our own manager"/>
@@ -39,6 +40,7 @@
       <param name="pose_model_path" value="$(arg pose_model)"/>
       <param name="pose_source" value="$(arg pose_source)"/>
       <param name="output_resolution" value="$(arg output_resolution)"/>
+      <param if="$(eval arg('num_threads') != '')" name="num_threads" value="$(arg num_threads)"/>
       <remap from="image" to="$(arg image)"/>
       <remap from="imu" to="$(arg imu)"/>
     </node>

@@ -6,6 +6,7 @@
 #include <cv_bridge/cv_bridge.h>
 #include <opencv2/imgproc.hpp>
 #include <sensor_msgs/image_encodings.h>
+#include <tf2_eigen/tf2_eigen.h>
 
 namespace pose_aware_depth {
 namespace ros_conv {
@@ -178,6 +179,15 @@ sensor_msgs::CameraInfoPtr cameraInfoFor(const CameraIntrinsics& k, const std_ms
   info->R = {1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0};
   info->P = {k.fx, 0.0, k.cx, 0.0, 0.0, k.fy, k.cy, 0.0, 0.0, 0.0, 1.0, 0.0};
   return info;
+}
+
+geometry_msgs::TransformStamped transformMsg(const Eigen::Isometry3d& T_parent_child, const std::string& parent,
+                                             const std::string& child, const ros::Time& stamp) {
+  geometry_msgs::TransformStamped t = tf2::eigenToTransform(T_parent_child);
+  t.header.stamp = stamp;
+  t.header.frame_id = parent;
+  t.child_frame_id = child;
+  return t;
 }
 
 PosePrior posePriorToMsg(const PosePriorInfo& prior, const std_msgs::Header& header) {

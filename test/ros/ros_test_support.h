@@ -17,7 +17,6 @@
 #include <sensor_msgs/Image.h>
 #include <sensor_msgs/Imu.h>
 #include <sensor_msgs/image_encodings.h>
-#include <tf2_eigen/tf2_eigen.h>
 
 #include "pose_aware_depth/core/camera_model.h"
 #include "pose_aware_depth/core/camera_pose.h"
@@ -25,6 +24,7 @@
 #include "pose_aware_depth/core/render.h"
 #include "pose_aware_depth/core/scene.h"
 #include "pose_aware_depth/core/trajectory.h"
+#include "pose_aware_depth/ros/conversions.h"
 
 namespace pose_aware_depth {
 namespace test {
@@ -143,6 +143,8 @@ inline sensor_msgs::ImagePtr imageMsg(const cv::Mat& rgb, const std_msgs::Header
   return msg;
 }
 
+// Written out field by field on purpose, not ros_conv::cameraInfoFor: test_conversions checks the
+// conversions against this independent construction.
 inline sensor_msgs::CameraInfoPtr infoMsg(const CameraIntrinsics& k, const std_msgs::Header& h) {
   sensor_msgs::CameraInfoPtr info(new sensor_msgs::CameraInfo);
   info->header = h;
@@ -179,14 +181,7 @@ inline sensor_msgs::Imu imuMsg(const ImuSample& s, const ros::Time& t0, bool wit
   return m;
 }
 
-inline geometry_msgs::TransformStamped transformMsg(const Eigen::Isometry3d& T_parent_child, const std::string& parent,
-                                                    const std::string& child, const ros::Time& stamp) {
-  geometry_msgs::TransformStamped t = tf2::eigenToTransform(T_parent_child);
-  t.header.stamp = stamp;
-  t.header.frame_id = parent;
-  t.child_frame_id = child;
-  return t;
-}
+using ros_conv::transformMsg;
 
 /// The dynamic part of the camera's tf chain at one instant: odom -> base_footprint (level, z = 0,
 /// under the camera, turned by the camera's yaw) and base_footprint -> camera_link.

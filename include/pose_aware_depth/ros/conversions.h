@@ -7,6 +7,8 @@
 // `fix` what the user can do about it. The caller adds the topic name.
 #include <string>
 
+#include <Eigen/Geometry>
+#include <geometry_msgs/TransformStamped.h>
 #include <opencv2/core.hpp>
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/Image.h>
@@ -64,6 +66,10 @@ sensor_msgs::CameraInfoPtr cameraInfoFor(const CameraIntrinsics& intrinsics, con
 
 /// The PosePrior message for a prior (same field meanings; the source enums share their numbers).
 PosePrior posePriorToMsg(const PosePriorInfo& prior, const std_msgs::Header& header);
+
+/// T_parent_child as the tf message parent -> child at `stamp`.
+geometry_msgs::TransformStamped transformMsg(const Eigen::Isometry3d& T_parent_child, const std::string& parent,
+                                             const std::string& child, const ros::Time& stamp);
 
 /// Frame id without a leading '/' (tf2 rejects those; old drivers still send them).
 std::string tfFrameId(const std::string& frame_id);

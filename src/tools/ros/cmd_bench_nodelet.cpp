@@ -20,7 +20,6 @@
 #include <ros/time.h>
 #include <sensor_msgs/image_encodings.h>
 #include <tf2/buffer_core.h>
-#include <tf2_eigen/tf2_eigen.h>
 
 #include "cli.h"
 #include "pose_aware_depth/core/depth_normalisation.h"
@@ -59,15 +58,6 @@ struct Series {
   double mean() const { return v.empty() ? 0.0 : std::accumulate(v.begin(), v.end(), 0.0) / v.size(); }
   double min() const { return v.empty() ? 0.0 : *std::min_element(v.begin(), v.end()); }
 };
-
-geometry_msgs::TransformStamped tfMsg(const Eigen::Isometry3d& T, const std::string& parent, const std::string& child,
-                                      const ros::Time& stamp) {
-  geometry_msgs::TransformStamped t = tf2::eigenToTransform(T);
-  t.header.frame_id = parent;
-  t.child_frame_id = child;
-  t.header.stamp = stamp;
-  return t;
-}
 
 int runBenchNodelet(const std::vector<std::string>& args) {
   cli::ArgParser p("bench-nodelet",
@@ -137,7 +127,7 @@ int runBenchNodelet(const std::vector<std::string>& args) {
   tf2::BufferCore buffer(ros::Duration(100.0));
   Eigen::Isometry3d T_optical_imu = Eigen::Isometry3d::Identity();
   T_optical_imu.linear() = ip.R_cam_imu;
-  buffer.setTransform(tfMsg(T_optical_imu, optical, "imu_link", ros::Time(0)), "bench", true);
+  buffer.setTransform(ros_conv::transformMsg(T_optical_imu, optical, "imu_link", ros::Time(0)), "bench", true);
   const BufferCoreLookup lookup(buffer);
   const ros::Time t0(1000, 0);
 
@@ -196,8 +186,8 @@ int runBenchNodelet(const std::vector<std::string>& args) {
       const TrajectoryState s = traj.at(t);
       Eigen::Isometry3d T_odom_base = Eigen::Isometry3d::Identity();
       T_odom_base.translation() = Eigen::Vector3d(s.position.x(), s.position.y(), 0.0);
-      buffer.setTransform(tfMsg(T_odom_base, "odom", "base_footprint", stamp), "bench", false);
-      buffer.setTransform(tfMsg(T_odom_base.inverse() * s.worldFromCamera(), "base_footprint", optical, stamp), "bench",
+      buffer.setTransform(ros_conv::transformMsg(T_odom_base, "odom", "base_footprint", stamp), "bench", false);
+      buffer.setTransform(ros_conv::transformMsg(T_odom_base.inverse() * s.worldFromCamera(), "base_footprint", optical, stamp), "bench",
                           false);
     }
     const bool timed = i >= warmup;

@@ -1,0 +1,45 @@
+<!--
+  The DepthNodelet on a live generated camera: no robot, no bag. synthetic_camera publishes a walk
+  through a generated room in real time (camera/color/image_raw + camera_info, imu/data_raw at 200 Hz
+  without orientation, /tf and /tf_static, the topics of `padepth synth-bag`), and depth.launch runs
+  the nodelet on it with the IMU pose. Add rviz:=true to look at it.
+
+  roslaunch pose_aware_depth synthetic_camera.launch
+  roslaunch pose_aware_depth synthetic_camera.launch rate:=15 width:=320 height:=240 rviz:=true
+-->
+<launch>
+  <arg name="rate" default="30" doc="camera frame rate, Hz"/>
+  <arg name="width" default="640" doc="image width, pixels"/>
+  <arg name="height" default="480" doc="image height, pixels"/>
+  <arg name="seconds" default="600" doc="sequence length, s (the camera node exits after it)"/>
+  <arg name="preset" default="scannet" doc="trajectory: interiornet | scannet (hand-held, wider poses)"/>
+  <arg name="seed" default="7" doc="room and trajectory seed"/>
+  <arg name="render_threads" default="1" doc="renderer threads of the camera node (0 = all cores)"/>
+  <arg name="model" default="$(find pose_aware_depth)/models/default_cpp_pda.pt" doc="TorchScript depth model"/>
+  <arg name="pose_source" default="imu" doc="imu | tf | fixed"/>
+  <arg name="num_threads" default="" doc="LibTorch threads of the nodelet (empty: config/default.yaml)"/>
+  <arg name="rviz" default="false" doc="also start rviz with config/pose_aware_depth.rviz"/>
+
+  <node pkg="pose_aware_depth" type="synthetic_camera" name="synthetic_camera" output="screen" required="true">
+    <param name="rate" value="$(arg rate)"/>
+    <param name="width" value="$(arg width)"/>
+    <param name="height" value="$(arg height)"/>
+    <param name="seconds" value="$(arg seconds)"/>
+    <param name="preset" value="$(arg preset)"/>
+    <param name="seed" value="$(arg seed)"/>
+    <param name="render_threads" value="$(arg render_threads)"/>
+  </node>
+
+  <include file="$(find pose_aware_depth)/launch/depth.launch">
+    <arg name="camera" value="camera"/>
+    <arg name="imu" value="/imu/data_raw"/>
+    <arg name="model" value="$(arg model)"/>
+    <arg name="pose_source" value="$(arg pose_source)"/>
+    <arg name="points" value="$(arg rviz)"/>
+    <arg name="num_threads" value="$(arg num_threads)"/>
+  </include>
+
+  <include if="$(arg rviz)" file="$(find pose_aware_depth)/launch/rviz.launch">
+    <arg name="fixed_frame" value="odom"/>
+  </include>
+</launch>
