@@ -181,6 +181,30 @@ sensor_msgs::CameraInfoPtr cameraInfoFor(const CameraIntrinsics& k, const std_ms
   return info;
 }
 
+sensor_msgs::Imu imuToMsg(const ImuSample& s, const ros::Time& stamp, const std::string& frame_id,
+                          bool with_orientation) {
+  sensor_msgs::Imu m;
+  m.header.stamp = stamp;
+  m.header.frame_id = frame_id;
+  m.angular_velocity.x = s.angular_velocity.x();
+  m.angular_velocity.y = s.angular_velocity.y();
+  m.angular_velocity.z = s.angular_velocity.z();
+  m.linear_acceleration.x = s.linear_acceleration.x();
+  m.linear_acceleration.y = s.linear_acceleration.y();
+  m.linear_acceleration.z = s.linear_acceleration.z();
+  if (with_orientation) {
+    m.orientation.x = s.orientation_world_imu.x();
+    m.orientation.y = s.orientation_world_imu.y();
+    m.orientation.z = s.orientation_world_imu.z();
+    m.orientation.w = s.orientation_world_imu.w();
+    m.orientation_covariance[0] = 1e-4;
+  } else {
+    m.orientation.w = 1.0;
+    m.orientation_covariance[0] = -1.0;
+  }
+  return m;
+}
+
 geometry_msgs::TransformStamped transformMsg(const Eigen::Isometry3d& T_parent_child, const std::string& parent,
                                              const std::string& child, const ros::Time& stamp) {
   geometry_msgs::TransformStamped t = tf2::eigenToTransform(T_parent_child);

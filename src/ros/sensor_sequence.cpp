@@ -157,18 +157,7 @@ std::int64_t SensorSequence::emitUpTo(std::int64_t limit_ns, const StreamSinks& 
       if (sinks.tf) sinks.tf(m);
       ++next_tf_;
     } else {
-      const ImuSample& s = impl_->imu[next_imu_];
-      sensor_msgs::Imu m;
-      m.header.stamp = stamp;
-      m.header.frame_id = sb::kImuFrame;
-      m.orientation.w = 1.0;
-      m.orientation_covariance[0] = -1.0;  // REP 145: no orientation estimate
-      m.angular_velocity.x = s.angular_velocity.x();
-      m.angular_velocity.y = s.angular_velocity.y();
-      m.angular_velocity.z = s.angular_velocity.z();
-      m.linear_acceleration.x = s.linear_acceleration.x();
-      m.linear_acceleration.y = s.linear_acceleration.y();
-      m.linear_acceleration.z = s.linear_acceleration.z();
+      sensor_msgs::Imu m = ros_conv::imuToMsg(impl_->imu[next_imu_], stamp, sb::kImuFrame, false);
       for (int i = 0; i < 3; ++i) {
         m.angular_velocity_covariance[4 * i] = gyro_var;
         m.linear_acceleration_covariance[4 * i] = accel_var;

@@ -160,25 +160,7 @@ inline sensor_msgs::CameraInfoPtr infoMsg(const CameraIntrinsics& k, const std_m
 
 inline sensor_msgs::Imu imuMsg(const ImuSample& s, const ros::Time& t0, bool with_orientation,
                                const std::string& frame = kImuFrame) {
-  sensor_msgs::Imu m;
-  m.header.stamp = t0 + ros::Duration(s.stamp_s);
-  m.header.frame_id = frame;
-  m.angular_velocity.x = s.angular_velocity.x();
-  m.angular_velocity.y = s.angular_velocity.y();
-  m.angular_velocity.z = s.angular_velocity.z();
-  m.linear_acceleration.x = s.linear_acceleration.x();
-  m.linear_acceleration.y = s.linear_acceleration.y();
-  m.linear_acceleration.z = s.linear_acceleration.z();
-  if (with_orientation) {
-    m.orientation.x = s.orientation_world_imu.x();
-    m.orientation.y = s.orientation_world_imu.y();
-    m.orientation.z = s.orientation_world_imu.z();
-    m.orientation.w = s.orientation_world_imu.w();
-    m.orientation_covariance[0] = 1e-4;
-  } else {
-    m.orientation_covariance[0] = -1.0;
-  }
-  return m;
+  return ros_conv::imuToMsg(s, t0 + ros::Duration(s.stamp_s), frame, with_orientation);
 }
 
 using ros_conv::transformMsg;

@@ -18,6 +18,7 @@
 #include "pose_aware_depth/PosePrior.h"
 #include "pose_aware_depth/core/camera_model.h"
 #include "pose_aware_depth/core/imu_gravity_estimator.h"
+#include "pose_aware_depth/core/imu_simulation.h"
 #include "pose_aware_depth/ros/frame_pipeline.h"
 
 namespace pose_aware_depth {
@@ -66,6 +67,12 @@ sensor_msgs::CameraInfoPtr cameraInfoFor(const CameraIntrinsics& intrinsics, con
 
 /// The PosePrior message for a prior (same field meanings; the source enums share their numbers).
 PosePrior posePriorToMsg(const PosePriorInfo& prior, const std_msgs::Header& header);
+
+/// A simulated IMU sample as sensor_msgs/Imu at `stamp` in `frame_id`: angular velocity (rad/s) and
+/// specific force (m/s^2); with_orientation: its world <- imu orientation (covariance 1e-4), else
+/// none (orientation_covariance[0] = -1, REP 145). Other covariances zero (unknown).
+sensor_msgs::Imu imuToMsg(const ImuSample& sample, const ros::Time& stamp, const std::string& frame_id,
+                          bool with_orientation);
 
 /// T_parent_child as the tf message parent -> child at `stamp`.
 geometry_msgs::TransformStamped transformMsg(const Eigen::Isometry3d& T_parent_child, const std::string& parent,
