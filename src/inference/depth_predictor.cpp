@@ -1,7 +1,7 @@
-#include <cmath>
 #include "pose_aware_depth/inference/depth_predictor.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <sstream>
 #include <thread>
