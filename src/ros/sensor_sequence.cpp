@@ -139,17 +139,12 @@ std::int64_t SensorSequence::emitUpTo(std::int64_t limit_ns, const StreamSinks& 
   const double gyro_var = params_.gyro_noise_sd * params_.gyro_noise_sd;
   const Trajectory& traj = *impl_->trajectory;
   for (;;) {
-    const std::int64_t none = std::numeric_limits<std::int64_t>::max();
-    const std::int64_t ti = next_imu_ < impl_->imu.size()
-                                ? stampNs(params_.start_stamp_s, static_cast<std::int64_t>(next_imu_), params_.imu_rate_hz)
-                                : none;
-    const std::int64_t tt = next_tf_ < tf_ns_.size() ? tf_ns_[next_tf_] : none;
-    const std::int64_t t = std::min(ti, tt);
-    if (t > limit_ns || t == none) return last_emitted_ns_;
+    const std::int64_t t = nextStreamNs();
+    if (t > limit_ns || t == std::numeric_limits<std::int64_t>::max()) return last_emitted_ns_;
     const ros::Time stamp = timeFromNs(t);
-    if (tt <= ti) {
+    if (next_tf_ < tf_ns_.size() && tf_ns_[next_tf_] == t) {  // tf first at equal stamps
       Eigen::Isometry3d T_odom_fp, T_fp_link;
-      robotTransforms(traj.at(std::min(traj.duration(), static_cast<double>(tt - start_ns_) * 1e-9)), &T_odom_fp,
+      robotTransforms(traj.at(std::min(traj.duration(), static_cast<double>(t - start_ns_) * 1e-9)), &T_odom_fp,
                       &T_fp_link);
       tf2_msgs::TFMessage m;
       m.transforms.push_back(ros_conv::transformMsg(T_odom_fp, sb::kOdomFrame, sb::kFootprintFrame, stamp));

@@ -160,11 +160,8 @@ int runBenchNodelet(const std::vector<std::string>& args) {
   const ModelContract& c = pipeline.predictor().contract();
   std::vector<float> zeros(static_cast<std::size_t>(c.input_channels) * c.input_width * c.input_height, 0.0f);
   std::vector<float> y(static_cast<std::size_t>(c.input_width) * c.input_height);
-  spec.width = c.input_width;
-  spec.height = c.input_height;
-  spec.encoding = c.pose_encoding;
-  spec.ceiling_m = c.ceiling_m;
-  spec.clip_tau_m = c.clip_tau_m;
+  spec = c.inputSpec();
+  spec.ceiling_m = pipeline.ceiling();
   ModelInputBuilder builder(spec);
   std::vector<float> prepared(builder.floatCount());
 
