@@ -28,7 +28,10 @@ while [[ $# -gt 0 ]]; do
 done
 padepth="${PADEPTH:-$root/build/devel/lib/pose_aware_depth/padepth}"
 [[ -x "$padepth" ]] || { echo "pda_training_length.sh: no padepth at '$padepth' (build with scripts/build.sh or set PADEPTH)" >&2; exit 1; }
-# The same numbers the full run trained with: read them from its config rather than repeating them.
+# The same command and numbers the full run trained with: its command from the shared definition, its
+# sizes from its config, rather than repeating either.
+# shellcheck source=paper_train_command.sh
+. "$root/scripts/paper_train_command.sh"
 config="$work/config.txt"
 [[ -f "$config" ]] || { echo "pda_training_length.sh: '$config' not found: run scripts/reproduce_paper.sh first (or pass --work)" >&2; exit 1; }
 # KEY=value lines; some values hold spaces (seed lists), so read the keys needed instead of sourcing.
@@ -59,10 +62,10 @@ done
 train_one() {
   local mode="$1" name="natural-unet-$1-s1"
   [[ -f "$out/$name.pt.done.$steps" ]] && return 0
-  "$padepth" train --data "$work/bench/data" --train-list "$lists/natural_train.txt" \
-    --val-list "$lists/natural_val.txt" --mode "$mode" --arch unet --base "$BASE" --poolings "$POOLINGS" \
-    --width "$W" --height "$H" --epochs 1000 --max-steps "$steps" --val-every "$VAL_EVERY" --batch "$BATCH" \
-    --lr "$LR" --threads 1 --workers 1 --seed 1 --resume --out "$out/$name.pt" >> "$out/$mode.train.log" 2>&1
+  local argv=()
+  paper_train_argv argv "$padepth" "$work/bench/data" "$lists" natural unet "$mode" 1 "$steps" "$out/$name.pt"
+  # Not --quiet: the validation table below is read from these logs.
+  "${argv[@]}" --resume >> "$out/$mode.train.log" 2>&1
   touch "$out/$name.pt.done.$steps"
 }
 train_one vanilla & vanilla_pid=$!

@@ -67,6 +67,8 @@ PADEPTH_FROM_ENV="${PADEPTH:-}"
 PADEPTH="${PADEPTH:-$ROOT/build/devel/lib/pose_aware_depth/padepth}"
 PY=/usr/bin/python3
 COLLECTOR="$ROOT/scripts/paper_results.py"
+# shellcheck source=paper_train_command.sh
+. "$ROOT/scripts/paper_train_command.sh"
 export PATH="/usr/bin:$PATH"
 export OMP_WAIT_POLICY=PASSIVE   # single-thread trainings side by side, no OpenMP spin-waiting
 
@@ -320,10 +322,9 @@ train_model() {  # trainset arch mode seed
   [ "$DRY" = 1 ] && echo "  train $m $(mark "$out.done")"
   [ "$DRY" = 1 ] && [ -f "$out.done" ] && return 0
   say "train $m${resume:+ (resuming)}"
-  run_cmd "train:$m" train "$out.log" 1 -- "$PADEPTH" train --data "$DATA" --train-list "$LISTS/${trainset}_train.txt" \
-    --val-list "$LISTS/${trainset}_val.txt" --mode "$mode" --arch "$arch" --base "$BASE" --poolings "$POOLINGS" \
-    --width "$W" --height "$H" --epochs 1000 --max-steps "$STEPS" --val-every "$VAL_EVERY" --batch "$BATCH" \
-    --lr "$LR" --threads 1 --workers 1 --seed "$seed" --quiet --out "$out" "${resume[@]}" || return $?
+  local argv=()
+  paper_train_argv argv "$PADEPTH" "$DATA" "$LISTS" "$trainset" "$arch" "$mode" "$seed" "$STEPS" "$out"
+  run_cmd "train:$m" train "$out.log" 1 -- "${argv[@]}" --quiet "${resume[@]}" || return $?
   [ "$DRY" = 1 ] || touch "$out.done"
 }
 
@@ -455,7 +456,7 @@ if [ "$DRY" = 1 ]; then
   echo "plan: $n_train trainings, $n_eval evaluations"
   # Every flag the plan uses must exist in `padepth <verb> --help`.
   bad=0; checked=0
-  declare -A HELP=()
+  declare -A HELP=() SEEN_FLAG=()
   while IFS= read -r line; do
     [ -n "$line" ] || continue
     IFS=$'\x1f' read -r -a argv <<< "$line"
@@ -465,6 +466,9 @@ if [ "$DRY" = 1 ]; then
     for a in "${argv[@]:2}"; do
       case "$a" in
         --*) checked=$((checked + 1))
+             # Each (verb, flag) pair is looked up once: the plan uses the same few flags ~1900 times.
+             [ -n "${SEEN_FLAG["$verb $a"]+x}" ] && continue
+             SEEN_FLAG["$verb $a"]=1
              if ! grep -q -E -- "(^|[[:space:]])$a([[:space:]]|$)" <<< "${HELP[$verb]}"; then
                echo "reproduce_paper --dry-run: padepth $verb has no flag $a" >&2; bad=1
              fi ;;

@@ -63,9 +63,12 @@ TEST(PaperReproduction, SideExperimentStopsWhenATrainingFailsAndScoresNothing) {
     for (const char* ext : {"", ".ckpt", ".done"}) eval_test::writeText(m + ext, "stand-in");
   }
   // A padepth whose trainings fail the way an interrupted one does (exit 130) and whose eval would
-  // leave a JSON behind, so that scoring after a failed training is visible.
+  // leave a JSON behind, so that scoring after a failed training is visible. It records each training's
+  // argv, one argument per line.
   const std::string fake = scratch("fake_padepth.sh");
-  eval_test::writeText(fake, "#!/bin/sh\n[ \"$1\" = train ] && exit 130\n"
+  const std::string argv_log = scratch("fake_padepth_argv");
+  eval_test::writeText(fake, "#!/bin/sh\n[ \"$1\" = train ] && { printf '%s\\n' \"$@\" >> " + quote(argv_log) +
+                                 "; exit 130; }\n"
                              "for a; do case \"$prev\" in --json) echo '{}' > \"$a\" ;; esac; prev=\"$a\"; done\n");
   eval_test::fs::permissions(fake, eval_test::fs::perms::owner_all);
   const eval_test::CommandResult r = runCommand("PADEPTH=" + quote(fake) + " " +
@@ -74,6 +77,16 @@ TEST(PaperReproduction, SideExperimentStopsWhenATrainingFailsAndScoresNothing) {
   EXPECT_EQ(r.exit_code, 130) << r.output;
   EXPECT_NE(r.output.find("a training stopped (exit 130"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("rerun the same command"), std::string::npos) << r.output;
+  // The continued trainings get the full run's command (scripts/paper_train_command.sh) with the sizes
+  // of its config.txt, the longer step budget, and --resume.
+  const std::string argv = "\n" + eval_test::readText(argv_log);
+  for (const char* flag : {"\n--base\n16\n", "\n--poolings\n3\n", "\n--width\n128\n", "\n--height\n96\n",
+                           "\n--val-every\n200\n", "\n--batch\n8\n", "\n--lr\n1e-3\n", "\n--seed\n1\n",
+                           "\n--max-steps\n2000\n", "\n--arch\nunet\n", "\n--mode\nvanilla\n", "\n--mode\npda\n",
+                           "/natural_train.txt\n", "/natural_val.txt\n", "\n--resume\n"}) {
+    EXPECT_NE(argv.find(flag), std::string::npos) << "missing " << flag << " in\n" << argv;
+  }
+  EXPECT_EQ(argv.find("--quiet"), std::string::npos) << "the validation table needs the training's progress lines";
   for (const auto& e : eval_test::fs::directory_iterator(out)) {
     EXPECT_EQ(e.path().string().find(".json"), std::string::npos) << "scored after a failed training: " << e.path();
     EXPECT_EQ(e.path().string().find(".done.2000"), std::string::npos) << "marked done after a failure: " << e.path();
