@@ -15,6 +15,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -535,6 +536,46 @@ TEST_F(TrainerTest, CommandLine) {
   cmd = exe + " train --data " + data_dir_ + " --train-list a --val-list b --mode cpp --out x.pt > " + log + " 2>&1";
   const int rc2 = std::system(cmd.c_str());
   EXPECT_TRUE(WIFEXITED(rc2) && WEXITSTATUS(rc2) == 2) << rc2;  // neither --init nor --arch
+}
+
+// SIGTERM (timeout, docker stop, systemd) stops `padepth train` the way Ctrl-C does: it writes the
+// checkpoint, reports the interruption, exits 143, and --resume finishes the training from there. The
+// signal is sent once the trainer has printed its header, i.e. after its handlers are installed; an
+// uncaught SIGTERM would also give 143 from the shell, hence the checks on the summary and checkpoint.
+TEST_F(TrainerTest, TermSignalCheckpointsAndResumeFinishes) {
+  const std::string out = root_ + "/term_cli.pt";
+  const std::string log = root_ + "/term_cli.log";
+  const std::string base = std::string(PADEPTH_EXE) + " train --data " + data_dir_ +
+                           " --train-list splits/train.txt --val-list splits/val.txt --mode cpp --init " +
+                           models_["cpp"] + " --batch 4 --threads 1 --workers 1 --seed 2 --out " + out;
+  // Far more steps than the test could wait for: only the signal ends this run.
+  const std::string script =
+      base + " --epochs 100000 > " + log + " 2>&1 & pid=$!\n"
+      "for i in $(seq 600); do grep -q 'training frames' " + log + " 2>/dev/null && break; sleep 0.1; done\n"
+      "kill -TERM $pid\nwait $pid\nexit $?\n";
+  const std::string script_path = root_ + "/term_cli.sh";
+  std::ofstream(script_path) << script;
+  const int rc = std::system(("/bin/sh " + script_path).c_str());
+  std::stringstream text;
+  text << std::ifstream(log).rdbuf();
+  ASSERT_TRUE(WIFEXITED(rc)) << rc;
+  EXPECT_EQ(WEXITSTATUS(rc), 143) << text.str();
+  EXPECT_NE(text.str().find("train: interrupted after"), std::string::npos) << text.str();
+  ASSERT_TRUE(fs::exists(out + ".ckpt")) << text.str();
+  // Three steps more from the checkpoint, then a normal finish.
+  long long stopped_at = -1;
+  const std::size_t at = text.str().find("train: interrupted after ");
+  ASSERT_NE(at, std::string::npos) << text.str();
+  stopped_at = std::atoll(text.str().c_str() + at + std::strlen("train: interrupted after "));
+  ASSERT_GT(stopped_at, 0) << text.str();
+  const std::string resumed_log = root_ + "/term_cli_resume.log";
+  const int rc2 = std::system((base + " --epochs 100000 --max-steps " + std::to_string(stopped_at + 3) +
+                               " --resume --quiet > " + resumed_log + " 2>&1").c_str());
+  std::stringstream resumed;
+  resumed << std::ifstream(resumed_log).rdbuf();
+  EXPECT_TRUE(WIFEXITED(rc2) && WEXITSTATUS(rc2) == 0) << rc2 << "\n" << resumed.str();
+  EXPECT_NE(resumed.str().find("train: finished after " + std::to_string(stopped_at + 3) + " steps"),
+            std::string::npos) << resumed.str();
 }
 
 }  // namespace

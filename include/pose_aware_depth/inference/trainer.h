@@ -26,9 +26,9 @@
 // trained weights are bit-identical (LibTorch's CPU kernels split work by the intra-op thread count, so
 // a different --threads may change the last bits).
 //
-// Checkpoints: <out>.ckpt after every epoch and on interruption (the stop callback, SIGINT in padepth):
-// the module, Adam's state (torch::serialize) and the bookkeeping (epoch, step, position in the epoch,
-// best validation loss and step, wall time) as JSON, in one TorchScript archive. Resuming from it
+// Checkpoints: <out>.ckpt after every epoch and on interruption (the stop callback; SIGINT or SIGTERM
+// in padepth): the module, Adam's state (torch::serialize) and the bookkeeping (epoch, step, position
+// in the epoch, best validation loss and step, wall time) as JSON, in one TorchScript archive. Resuming from it
 // continues exactly where it stopped: the resumed run ends with the same weights as an uninterrupted one.
 //
 // No Torch header is included here (the tools and tests compile without Torch's headers).

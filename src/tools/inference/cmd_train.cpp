@@ -27,7 +27,7 @@ int runTrain(const std::vector<std::string>& args) {
       "PDA (modes pda, both) uses the paper's joint scheme: each frame of a batch enters it as the\n"
       "flipped original and as its warped view, so a batch of B frames holds 2B inputs.\n"
       "Depth beyond [1, 10] m cannot be predicted (it is left out of the loss).\n"
-      "Ctrl-C writes the checkpoint and exits with 130; --resume continues it.\n"
+      "Ctrl-C (or SIGTERM) writes the checkpoint and exits with 130 (143); --resume continues it.\n"
       "On a busy shared CPU, OMP_WAIT_POLICY=PASSIVE in the environment avoids OpenMP spin-wait stalls\n"
       "with --threads 2 (measured 5.7 -> 2.0 s per step at load 7-8 on 2 cores; same weights).\n\n"
       "example:\n"

@@ -18,7 +18,7 @@ int runTrainPose(const std::vector<std::string>& args) {
   p.epilog(
       "Without --init a fresh posenet is made with scripts/make_models.py (--base, --width, --height).\n"
       "Validation errors are reported per output in degrees and metres and stored in the model contract.\n"
-      "Ctrl-C writes the checkpoint and exits with 130; --resume continues it.\n"
+      "Ctrl-C (or SIGTERM) writes the checkpoint and exits with 130 (143); --resume continues it.\n"
       "On a busy shared CPU, OMP_WAIT_POLICY=PASSIVE in the environment avoids OpenMP spin-wait stalls\n"
       "with --threads 2 (measured 5.7 -> 2.0 s per step at load 7-8 on 2 cores; same weights).\n\n"
       "example:\n"

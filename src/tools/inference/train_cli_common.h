@@ -13,15 +13,18 @@
 namespace pose_aware_depth {
 namespace train_cli {
 
-inline std::atomic<bool>& interruptFlag() {
-  static std::atomic<bool> flag{false};
-  return flag;
+/// The signal that asked the training to stop (SIGINT or SIGTERM), 0 while none has.
+inline std::atomic<int>& interruptSignal() {
+  static std::atomic<int> signo{0};
+  return signo;
 }
 
-inline void onSigint(int) {
-  interruptFlag().store(true);
-  // A second Ctrl-C kills at once (the default action).
-  std::signal(SIGINT, SIG_DFL);
+// SIGTERM as well as Ctrl-C: `timeout`, `docker stop`, systemd and job schedulers stop with SIGTERM,
+// and a long training stopped that way should keep its work like one stopped at the keyboard.
+inline void onStopSignal(int signo) {
+  interruptSignal().store(signo);
+  // A second signal kills at once (the default action).
+  std::signal(signo, SIG_DFL);
 }
 
 inline void addCommonFlags(cli::ArgParser& p) {
@@ -95,7 +98,8 @@ inline TrainOptions commonOptions(const cli::ArgParser& p) {
   return o;
 }
 
-/// Trains with Ctrl-C as an interruption (checkpoint, exit 130) and prints the summary on stdout.
+/// Trains with Ctrl-C or SIGTERM as an interruption (checkpoint, exit 128 + signal: 130 / 143, as a
+/// shell reports a process killed by it) and prints the summary on stdout.
 inline int runTraining(const char* verb, const TrainOptions& o, const cli::ArgParser& p) {
   TrainingData data = openTrainingData(p.str("data"), p.str("train-list"), p.str("val-list"));
   if (data.record.value("scenes_in_both", 0) > 0) {
@@ -104,16 +108,21 @@ inline int runTraining(const char* verb, const TrainOptions& o, const cli::ArgPa
                  "validation measures generalisation\n";
   }
   Trainer trainer(o, std::move(data));
-  interruptFlag().store(false);
-  auto previous = std::signal(SIGINT, onSigint);
+  interruptSignal().store(0);
+  const auto previous_int = std::signal(SIGINT, onStopSignal);
+  const auto previous_term = std::signal(SIGTERM, onStopSignal);
+  const auto restore = [&] {
+    std::signal(SIGINT, previous_int);
+    std::signal(SIGTERM, previous_term);
+  };
   TrainReport r;
   try {
-    r = trainer.run([](const TrainProgress&) { return interruptFlag().load(); });
+    r = trainer.run([](const TrainProgress&) { return interruptSignal().load() != 0; });
   } catch (...) {
-    std::signal(SIGINT, previous);
+    restore();
     throw;
   }
-  std::signal(SIGINT, previous);
+  restore();
   const double per_step = r.steps_this_run > 0 ? r.compute_s / r.steps_this_run : 0.0;
   const double train_s = r.compute_s + r.optimiser_wait_s;
   std::printf("%s: %s after %lld steps (%d epochs done) in %.1f s\n", verb,
@@ -128,7 +137,9 @@ inline int runTraining(const char* verb, const TrainOptions& o, const cli::ArgPa
   std::printf("  %.2f inputs/s (%lld model inputs this run; PDA counts each frame twice)\n",
               train_s > 0 ? r.inputs_seen / train_s : 0.0, static_cast<long long>(r.inputs_seen));
   std::printf("  checkpoint %s\n", r.checkpoint_path.c_str());
-  return r.interrupted ? 130 : 0;
+  if (!r.interrupted) return 0;
+  const int signo = interruptSignal().load();
+  return 128 + (signo != 0 ? signo : SIGINT);
 }
 
 }  // namespace train_cli
