@@ -77,6 +77,11 @@ if(PADEPTH_WITH_TORCH)
   target_compile_options(pose_aware_depth_inference PRIVATE ${PADEPTH_WARNINGS})
   target_compile_definitions(pose_aware_depth_inference PRIVATE
     PADEPTH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  install(TARGETS pose_aware_depth_inference
+    ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+    LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
+  # `padepth train --arch` runs it; an installed trainer looks for it in share/<package>/scripts.
+  install(PROGRAMS scripts/make_models.py DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/scripts)
 endif()
 
 # ---------------------------------------------------------------------------------------------------
@@ -90,6 +95,10 @@ if(PADEPTH_WITH_ROS)
   add_dependencies(pose_aware_depth_ros ${PROJECT_NAME}_generate_messages_cpp ${catkin_EXPORTED_TARGETS})
   target_compile_options(pose_aware_depth_ros PRIVATE ${PADEPTH_WARNINGS})
   target_compile_definitions(pose_aware_depth_ros PRIVATE PADEPTH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  # The nodelet plugin library (nodelet_plugins.xml names it as lib/libpose_aware_depth_ros).
+  install(TARGETS pose_aware_depth_ros
+    ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+    LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
   # The replay evaluator node of launch/replay_eval.launch (its class is in src/ros/, issue 6).
   add_executable(replay_evaluator src/ros_nodes/replay_evaluator.cpp)
   target_link_libraries(replay_evaluator pose_aware_depth_ros)
@@ -155,6 +164,12 @@ if(CATKIN_ENABLE_TESTING)
   endif()
 
   if(PADEPTH_WITH_ROS)
+    # The install space (catkin_make install, catkin build --install): installs this build into a
+    # scratch prefix and checks that what a user's roslaunch and padepth need is there and loads.
+    catkin_add_gtest(test_install test/install/test_install.cpp)
+    target_compile_definitions(test_install PRIVATE PADEPTH_BUILD_DIR="${CMAKE_BINARY_DIR}")
+    add_dependencies(test_install padepth pose_aware_depth_ros replay_evaluator synthetic_camera)
+
     find_package(rostest REQUIRED)
     # Small untrained TorchScript models for the ROS tests, made at build time by one python run
     # (scripts/make_models.py underneath); the rostests get their folder as the launch argument
