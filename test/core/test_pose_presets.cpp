@@ -473,3 +473,79 @@ TEST(PosePresetsCli, BadInvocations) {
   EXPECT_EQ(runPadepth("subset --pool " + corrupt + " --kind natural --count 1 --out " + pool_path, &out), 1);
   EXPECT_NE(out.find(corrupt + ":2:"), std::string::npos) << out;
 }
+
+// ---------------------------------------------------------------------------------------------------
+// padepth pda-poses: the poses of PDA's rotated views (samplePdaAngles + rotatedPose, as the trainer).
+// ---------------------------------------------------------------------------------------------------
+namespace {
+
+struct PdaPosesLine {
+  double rows_pct = -1, views_pct = -1, max_change_deg = -1;
+};
+
+// Parses the summary line "... X % of the rows, Y % of the PDA views (...; largest pitch change Z deg)".
+PdaPosesLine parsePdaPoses(const std::string& out) {
+  PdaPosesLine l;
+  const std::size_t at = out.find("from level: ");
+  if (at == std::string::npos) return l;
+  std::sscanf(out.c_str() + at, "from level: %lf %% of the rows, %lf %% of the PDA views", &l.rows_pct, &l.views_pct);
+  const std::size_t ch = out.find("largest pitch change ", at);
+  if (ch != std::string::npos) std::sscanf(out.c_str() + ch, "largest pitch change %lf", &l.max_change_deg);
+  return l;
+}
+
+// 50 level rows (pitch 90 deg, roll 0, 1.5 m) and 10 rows 40 deg below level (pitch 50 deg).
+std::string writePdaFixture() {
+  std::vector<pad::PoseSample> rows;
+  for (int i = 0; i < 60; ++i) {
+    pad::PoseSample r;
+    r.id = i;
+    r.scene_id = i / 10;
+    r.position = Eigen::Vector3d(1.0, 1.0, 1.5);
+    r.pitch = i < 50 ? M_PI / 2 : 50 * kDeg;
+    rows.push_back(r);
+  }
+  const std::string path = tempPath("pda_poses_fixture.csv");
+  pad::writePosePoolCsv(path, rows);
+  return path;
+}
+
+}  // namespace
+
+TEST(PdaPosesCli, RotatedViewsStayWithinTheAngleBound) {
+  const std::string poses = writePdaFixture();
+  std::string out;
+  // No rotation: the views are the rows.
+  ASSERT_EQ(runPadepth("pda-poses --poses " + poses + " --scale 0 --far-deg 30", &out), 0) << out;
+  PdaPosesLine l = parsePdaPoses(out);
+  EXPECT_NEAR(l.rows_pct, 100.0 * 10 / 60, 0.01) << out;
+  EXPECT_NEAR(l.views_pct, l.rows_pct, 1e-9) << out;
+  EXPECT_EQ(l.max_change_deg, 0.0) << out;
+  EXPECT_NE(out.find("PDA views:\n1200 rows"), std::string::npos) << out;  // 60 rows x 20 draws
+
+  // Scale 0.1 rad: a rotation Rx(a) Ry(b) Rz(c) with |a|, |b|, |c| <= 0.1 turns the optical axis by at
+  // most 0.3 rad, so no pitch changes by more than 17.2 deg; a = pitch's own angle reaches ~0.1 rad.
+  ASSERT_EQ(runPadepth("pda-poses --poses " + poses + " --scale 0.1 --far-deg 3 --seed 5", &out), 0) << out;
+  l = parsePdaPoses(out);
+  EXPECT_GT(l.max_change_deg, 5.0) << out;
+  EXPECT_LE(l.max_change_deg, 0.3 / kDeg) << out;
+  // 3 deg from level: the level rows do not count, many of their rotated views do.
+  EXPECT_NEAR(l.rows_pct, 100.0 * 10 / 60, 0.01) << out;
+  EXPECT_GT(l.views_pct, l.rows_pct + 20.0) << out;
+  const std::string first = out;
+  ASSERT_EQ(runPadepth("pda-poses --poses " + poses + " --scale 0.1 --far-deg 3 --seed 5", &out), 0) << out;
+  EXPECT_EQ(out, first) << "same seed, same views";
+  // 20 deg from level: only the 40-deg rows (and their views, which stay beyond 40 - 17.2 deg) count.
+  ASSERT_EQ(runPadepth("pda-poses --poses " + poses + " --scale 0.1 --far-deg 20", &out), 0) << out;
+  l = parsePdaPoses(out);
+  EXPECT_NEAR(l.views_pct, 100.0 * 10 / 60, 0.01) << out;
+
+  // Bad input: exit 2 for flags, 1 for a missing file, each named.
+  EXPECT_EQ(runPadepth("pda-poses --poses " + poses + " --scale 1", &out), 2);
+  EXPECT_NE(out.find("--scale"), std::string::npos) << out;
+  EXPECT_EQ(runPadepth("pda-poses --poses " + poses + " --draws 0", &out), 2);
+  EXPECT_NE(out.find("--draws"), std::string::npos) << out;
+  const std::string missing = tempPath("no_such_poses.csv");
+  EXPECT_EQ(runPadepth("pda-poses --poses " + missing, &out), 1);
+  EXPECT_NE(out.find(missing), std::string::npos) << out;
+}
