@@ -568,6 +568,11 @@ def cmd_collect(a):
     w(md_table(["question", "paper", "ours (pooled AbsRel)"], [(q, p, verdict_text(c)) for q, p, c in claims]))
     if quick:
         w("\n*(Smoke run: these verdicts are computed from %s-step models and mean nothing.)*\n" % cfg.get("STEPS", "?"))
+    elif os.path.isfile(os.path.join(assets, FINDINGS_FILE)):
+        # The verdicts only compare the tables' models; what was learned beyond them is hand-written.
+        w("\nThese verdicts compare the tables' models, all trained for the same %s steps. The hand-written "
+          "*Findings* section below explains them and adds what the tables cannot show (experiments "
+          "outside the plan, such as longer training).\n" % cfg.get("STEPS", "?"))
 
     # ---- setup ----
     w("## Setup\n")
@@ -1186,6 +1191,7 @@ def cmd_selftest(a):
                   ("paper column without invented numbers", (PAPER_CELL % 1) in text),
                   ("CPP verdict computed", "lower error by" in text),
                   ("hand-written findings included", "hand-written marker 7f3a" in text),
+                  ("summary points to the findings", "all trained for the same 10 steps" in text),
                   ("breakdown figure", os.path.isfile(os.path.join(tmp, "assets", "pitch_breakdown_uniform.svg"))),
                   ("noise figure", os.path.isfile(os.path.join(tmp, "assets", "noise_pitch.svg")))]
         bad = [n for n, ok in checks if not ok]
