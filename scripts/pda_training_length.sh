@@ -30,8 +30,8 @@ padepth="${PADEPTH:-$root/build/devel/lib/pose_aware_depth/padepth}"
 [[ -x "$padepth" ]] || { echo "pda_training_length.sh: no padepth at '$padepth' (build with scripts/build.sh or set PADEPTH)" >&2; exit 1; }
 # The same command and numbers the full run trained with: its command from the shared definition, its
 # sizes from its config, rather than repeating either.
-# shellcheck source=paper_train_command.sh
-. "$root/scripts/paper_train_command.sh"
+# shellcheck source=paper_commands.sh
+. "$root/scripts/paper_commands.sh"
 config="$work/config.txt"
 [[ -f "$config" ]] || { echo "pda_training_length.sh: '$config' not found: run scripts/reproduce_paper.sh first (or pass --work)" >&2; exit 1; }
 # KEY=value lines; some values hold spaces (seed lists), so read the keys needed instead of sourcing.
@@ -84,8 +84,8 @@ for mode in vanilla pda; do
   for t in natural_test uniform_test; do
     json="$out/$name-$steps--$t.json"
     [[ -f "$json" ]] && continue
-    "$padepth" eval --model "$out/$name.pt" --data "$work/bench/data" --list "$lists/$t.txt" --threads 1 \
-      --batch 8 --quiet --json "$json.tmp" > /dev/null
+    paper_eval_argv argv "$padepth" "$out/$name.pt" "$work/bench/data" "$lists/$t.txt" "$json.tmp"
+    "${argv[@]}" > /dev/null
     mv "$json.tmp" "$json"
   done
 done

@@ -67,8 +67,8 @@ PADEPTH_FROM_ENV="${PADEPTH:-}"
 PADEPTH="${PADEPTH:-$ROOT/build/devel/lib/pose_aware_depth/padepth}"
 PY=/usr/bin/python3
 COLLECTOR="$ROOT/scripts/paper_results.py"
-# shellcheck source=paper_train_command.sh
-. "$ROOT/scripts/paper_train_command.sh"
+# shellcheck source=paper_commands.sh
+. "$ROOT/scripts/paper_commands.sh"
 export PATH="/usr/bin:$PATH"
 export OMP_WAIT_POLICY=PASSIVE   # single-thread trainings side by side, no OpenMP spin-waiting
 
@@ -359,9 +359,9 @@ eval_model() {  # model_name testset variant level [extra eval flags...]
     noise_height) extra=(--pose-noise-height-m "$lv" --noise-seed 1) ;;
     pred) extra=(--pose-source predicted --pose-model "$MODELS/$POSE_MODEL_NAME.pt") ;;
   esac
-  run_cmd "eval:$name" other "$LOGS/eval_$name.log" 0 -- "$PADEPTH" eval --model "$MODELS/$m.pt" --data "$DATA" \
-    --list "$LISTS/$ts.txt" --breakdown pitch --threads 1 --batch 8 --quiet "${extra[@]}" "$@" --json "$tmp.json" \
-    || return $?
+  local argv=()
+  paper_eval_argv argv "$PADEPTH" "$MODELS/$m.pt" "$DATA" "$LISTS/$ts.txt" "$tmp.json"
+  run_cmd "eval:$name" other "$LOGS/eval_$name.log" 0 -- "${argv[@]}" "${extra[@]}" "$@" || return $?
   if [ "$DRY" = 0 ]; then
     [ -f "$tmp.md" ] && mv "$tmp.md" "$EVALS/$name.md"
     [ -f "$tmp.png" ] && mv "$tmp.png" "$EVALS/$name.png"

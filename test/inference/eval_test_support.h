@@ -22,6 +22,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
+#include "../common/shell_command.h"
 #include "pose_aware_depth/core/camera_model.h"
 #include "pose_aware_depth/core/camera_pose.h"
 #include "pose_aware_depth/core/dataset_io.h"
@@ -64,32 +65,14 @@ inline void writeText(const std::string& path, const std::string& text) {
   if (!f) throw std::runtime_error("cannot write " + path);
 }
 
-inline std::string readText(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
-}
+using test_shell::CommandResult;
+using test_shell::quote;
+using test_shell::readText;
 
-/// Single-quoted for /bin/sh.
-inline std::string quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
-struct CommandResult {
-  int exit_code = -1;
-  std::string output;  ///< stdout and stderr together
-};
-
-/// Runs a shell command line, capturing stdout + stderr.
+/// Runs a shell command line, capturing stdout + stderr (into a numbered log in the scratch folder).
 inline CommandResult runCommand(const std::string& command) {
   static int counter = 0;
-  const std::string log = scratch("cmd_" + std::to_string(counter++) + ".log");
-  const int status = std::system((command + " > " + quote(log) + " 2>&1").c_str());
-  CommandResult r;
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.output = readText(log);
-  return r;
+  return test_shell::runCommand(command, scratch("cmd_" + std::to_string(counter++) + ".log"));
 }
 
 /// `padepth <args>` (args already quoted where needed).

@@ -77,7 +77,7 @@ TEST(PaperReproduction, SideExperimentStopsWhenATrainingFailsAndScoresNothing) {
   EXPECT_EQ(r.exit_code, 130) << r.output;
   EXPECT_NE(r.output.find("a training stopped (exit 130"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("rerun the same command"), std::string::npos) << r.output;
-  // The continued trainings get the full run's command (scripts/paper_train_command.sh) with the sizes
+  // The continued trainings get the full run's command (scripts/paper_commands.sh) with the sizes
   // of its config.txt, the longer step budget, and --resume.
   const std::string argv = "\n" + eval_test::readText(argv_log);
   for (const char* flag : {"\n--base\n16\n", "\n--poolings\n3\n", "\n--width\n128\n", "\n--height\n96\n",

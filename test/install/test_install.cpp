@@ -6,47 +6,28 @@
 // the library path.
 #include <gtest/gtest.h>
 
-#include <sys/wait.h>
 #include <unistd.h>
 
-#include <cstdio>
-#include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <regex>
-#include <sstream>
 #include <string>
+
+#include "../common/shell_command.h"
 
 namespace {
 namespace fs = std::filesystem;
 
-struct Result {
-  int exit_code = -1;
-  std::string output;
-};
-
-std::string quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
-Result run(const std::string& command, const std::string& log) {
-  const int status = std::system((command + " > " + quote(log) + " 2>&1").c_str());
-  Result r;
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::stringstream text;
-  text << std::ifstream(log).rdbuf();
-  r.output = text.str();
-  return r;
-}
+using pose_aware_depth::test_shell::quote;
+using pose_aware_depth::test_shell::readText;
+using Result = pose_aware_depth::test_shell::CommandResult;
+using pose_aware_depth::test_shell::runCommand;
 
 class InstallSpace : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     prefix_ = (fs::temp_directory_path() / ("padepth_install_" + std::to_string(::getpid()))).string();
     fs::remove_all(prefix_);
-    install_ = run("cmake --install " + quote(PADEPTH_BUILD_DIR) + " --prefix " + quote(prefix_),
+    install_ = runCommand("cmake --install " + quote(PADEPTH_BUILD_DIR) + " --prefix " + quote(prefix_),
                    prefix_ + ".install.log");
   }
   static void TearDownTestSuite() {
@@ -60,7 +41,7 @@ class InstallSpace : public ::testing::Test {
   /// The installed padepth with the install prefix as the only extra library folder, so that a library
   /// missing from the install space cannot be found in the build's devel space instead.
   static Result installedPadepth(const std::string& args) {
-    return run("env LD_LIBRARY_PATH=" + quote(prefix_ + "/lib") + " " + quote(prefix_ + "/lib/pose_aware_depth/padepth") +
+    return runCommand("env LD_LIBRARY_PATH=" + quote(prefix_ + "/lib") + " " + quote(prefix_ + "/lib/pose_aware_depth/padepth") +
                    " " + args,
                prefix_ + ".run.log");
   }
@@ -88,21 +69,18 @@ TEST_F(InstallSpace, HoldsWhatRoslaunchAndPadepthNeed) {
 }
 
 TEST_F(InstallSpace, NodeletPluginLibraryNamedByTheXmlIsInstalled) {
-  std::stringstream xml;
-  xml << std::ifstream(prefix_ + "/share/pose_aware_depth/nodelet_plugins.xml").rdbuf();
   std::smatch m;
-  const std::string text = xml.str();
+  const std::string text = readText(prefix_ + "/share/pose_aware_depth/nodelet_plugins.xml");
   ASSERT_TRUE(std::regex_search(text, m, std::regex("library path=\"([^\"]+)\""))) << text;
   // pluginlib resolves the path against the prefix and adds the platform suffix.
   EXPECT_TRUE(fs::is_regular_file(prefix_ + "/" + m[1].str() + ".so")) << m[1].str();
   // The package.xml export points pluginlib at that XML.
-  std::stringstream pkg;
-  pkg << std::ifstream(prefix_ + "/share/pose_aware_depth/package.xml").rdbuf();
-  EXPECT_NE(pkg.str().find("<nodelet plugin=\"${prefix}/nodelet_plugins.xml\"/>"), std::string::npos);
+  const std::string pkg = readText(prefix_ + "/share/pose_aware_depth/package.xml");
+  EXPECT_NE(pkg.find("<nodelet plugin=\"${prefix}/nodelet_plugins.xml\"/>"), std::string::npos);
 }
 
 TEST_F(InstallSpace, InstalledPadepthRunsOnInstalledLibraries) {
-  const Result ldd = run("env LD_LIBRARY_PATH=" + quote(prefix_ + "/lib") + " ldd " +
+  const Result ldd = runCommand("env LD_LIBRARY_PATH=" + quote(prefix_ + "/lib") + " ldd " +
                              quote(prefix_ + "/lib/pose_aware_depth/padepth"),
                          prefix_ + ".run.log");
   ASSERT_EQ(ldd.exit_code, 0) << ldd.output;
