@@ -12,8 +12,10 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 option(PADEPTH_BUILD_BENCHMARKS "Build the Google Benchmark executables in bench/" ON)
-option(PADEPTH_WITH_TORCH "Build the LibTorch layer (predictor, trainer) and its padepth verbs" OFF)
-option(PADEPTH_WITH_ROS "Build the ROS layer (nodelet, rosbag tools, messages); needs PADEPTH_WITH_TORCH" OFF)
+# All three layers by default, so that catkin_make / catkin build / a Debian package build give the
+# whole package; -DPADEPTH_WITH_ROS=OFF (and -DPADEPTH_WITH_TORCH=OFF) build the lower layers alone.
+option(PADEPTH_WITH_TORCH "Build the LibTorch layer (predictor, trainer) and its padepth verbs" ON)
+option(PADEPTH_WITH_ROS "Build the ROS layer (nodelet, rosbag tools, messages); needs PADEPTH_WITH_TORCH" ON)
 if(PADEPTH_WITH_ROS AND NOT PADEPTH_WITH_TORCH)
   message(FATAL_ERROR "PADEPTH_WITH_ROS=ON needs PADEPTH_WITH_TORCH=ON (the nodelet runs the predictor)")
 endif()
@@ -75,8 +77,11 @@ if(PADEPTH_WITH_TORCH)
     PUBLIC pose_aware_depth_core nlohmann_json::nlohmann_json
     PRIVATE ${TORCH_LIBRARIES})
   target_compile_options(pose_aware_depth_inference PRIVATE ${PADEPTH_WARNINGS})
-  target_compile_definitions(pose_aware_depth_inference PRIVATE
-    PADEPTH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  # Only the trainer looks up scripts/make_models.py in the source tree; the define stays on its one
+  # file so the other translation units do not depend on where the source lies (ccache hits across
+  # checkouts).
+  set_property(SOURCE ${PROJECT_SOURCE_DIR}/src/inference/trainer.cpp APPEND PROPERTY
+    COMPILE_DEFINITIONS PADEPTH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   install(TARGETS pose_aware_depth_inference
     ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
     LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
@@ -94,7 +99,6 @@ if(PADEPTH_WITH_ROS)
   target_link_libraries(pose_aware_depth_ros PUBLIC pose_aware_depth_inference ${catkin_LIBRARIES})
   add_dependencies(pose_aware_depth_ros ${PROJECT_NAME}_generate_messages_cpp ${catkin_EXPORTED_TARGETS})
   target_compile_options(pose_aware_depth_ros PRIVATE ${PADEPTH_WARNINGS})
-  target_compile_definitions(pose_aware_depth_ros PRIVATE PADEPTH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   # The nodelet plugin library (nodelet_plugins.xml names it as lib/libpose_aware_depth_ros).
   install(TARGETS pose_aware_depth_ros
     ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}

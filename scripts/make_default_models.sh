@@ -15,7 +15,7 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 WORK="${1:-$ROOT/build/default_models}"
 OUT_DIR="${OUT_DIR:-$ROOT/models}"
-PADEPTH="${PADEPTH:-$ROOT/build/devel/lib/pose_aware_depth/padepth}"
+PADEPTH="${PADEPTH:-$ROOT/devel/lib/pose_aware_depth/padepth}"
 THREADS="${THREADS:-1}"
 # Steps per model. PDA's joint scheme puts every frame in twice (original + warped view), so the
 # CPP + PDA model sees 400 x 16 = 6400 inputs and the RGB-only model 600 x 8 = 4800.

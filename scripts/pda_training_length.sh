@@ -26,7 +26,7 @@ while [[ $# -gt 0 ]]; do
     *) echo "pda_training_length.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
-padepth="${PADEPTH:-$root/build/devel/lib/pose_aware_depth/padepth}"
+padepth="${PADEPTH:-$root/devel/lib/pose_aware_depth/padepth}"
 [[ -x "$padepth" ]] || { echo "pda_training_length.sh: no padepth at '$padepth' (build with scripts/build.sh or set PADEPTH)" >&2; exit 1; }
 # The same command and numbers the full run trained with: its command from the shared definition, its
 # sizes from its config, rather than repeating either.

@@ -16,7 +16,7 @@
 #                   anything, that every flag the plan uses exists in `padepth <verb> --help` and that
 #                   the collector works (paper_results.py selftest). Takes seconds; CI-able.
 #   --collect-only  only rewrite the results markdown from what the work folder holds.
-# Environment: PADEPTH (default build/devel/lib/pose_aware_depth/padepth).
+# Environment: PADEPTH (default devel/lib/pose_aware_depth/padepth).
 #
 # What it runs (CONVENTIONS.md: subsets, binning, metrics, pose noise, validation split):
 #  1. Benchmark: one large pose pool (`padepth poses --preset interiornet`); a scene-wise split of it
@@ -64,7 +64,7 @@
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 PADEPTH_FROM_ENV="${PADEPTH:-}"
-PADEPTH="${PADEPTH:-$ROOT/build/devel/lib/pose_aware_depth/padepth}"
+PADEPTH="${PADEPTH:-$ROOT/devel/lib/pose_aware_depth/padepth}"
 PY=/usr/bin/python3
 COLLECTOR="$ROOT/scripts/paper_results.py"
 # shellcheck source=paper_commands.sh

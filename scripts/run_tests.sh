@@ -4,8 +4,10 @@
 # `catkin_make run_tests` style targets exit 0 on failures, so the verdict comes from
 # catkin_test_results over the XML results (TOOLCHAIN.md pitfall 10).
 set -uo pipefail
-ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-BUILD_DIR="${BUILD_DIR:-$ROOT/build}"
+# shellcheck source=scripts/build_paths.sh
+source "$(dirname "${BASH_SOURCE[0]}")/build_paths.sh"
+ROOT="$PADEPTH_ROOT"
+export BUILD_DIR DEVEL_DIR
 export PATH="/usr/bin:$PATH"
 # One LibTorch/OpenMP thread pool per process must not spin while the other test processes run.
 export OMP_WAIT_POLICY="${OMP_WAIT_POLICY:-PASSIVE}"
@@ -15,7 +17,7 @@ export ROS_HOSTNAME=localhost ROS_MASTER_URI="${ROS_MASTER_URI:-http://localhost
 "$ROOT/scripts/build.sh" || { echo "run_tests: build failed" >&2; exit 1; }
 
 # shellcheck disable=SC1091
-set +u; source "$BUILD_DIR/devel/setup.bash"; set -u
+set +u; source "$DEVEL_DIR/setup.bash"; set -u
 rm -rf "$BUILD_DIR/test_results"
 # Compile the test executables in parallel, then run them one at a time (rostests share a port).
 cmake --build "$BUILD_DIR" --target tests -j "${JOBS:-$(nproc)}"

@@ -6,8 +6,10 @@
 # IMU, for the shipped CPP + PDA model and the RGB-only model side by side; the comparison table is
 # printed and the report and plot are written to DEMO_DIR (default: demo_out/).
 set -euo pipefail
-ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-BUILD_DIR="${BUILD_DIR:-$ROOT/build}"
+# shellcheck source=scripts/build_paths.sh
+source "$(dirname "${BASH_SOURCE[0]}")/build_paths.sh"
+ROOT="$PADEPTH_ROOT"
+export BUILD_DIR DEVEL_DIR
 DEMO_DIR="${DEMO_DIR:-$ROOT/demo_out}"
 export PATH="/usr/bin:$PATH"
 # One LibTorch thread per process is fastest on a small shared machine (see docs/PERFORMANCE.md).
@@ -15,7 +17,7 @@ export OMP_WAIT_POLICY="${OMP_WAIT_POLICY:-PASSIVE}"
 
 "$ROOT/scripts/install_deps.sh"
 "$ROOT/scripts/build.sh"
-PADEPTH="$BUILD_DIR/devel/lib/pose_aware_depth/padepth"
+PADEPTH="$PADEPTH_BIN"
 mkdir -p "$DEMO_DIR"
 
 echo

@@ -9,17 +9,18 @@
 #   RENDER_THREADS (1, the camera node's renderer), THREADS (num_threads of the nodelet; empty: config/default.yaml's 0 = one per core), BUILD_DIR (build), PORT (11411, its own roscore).
 # Needs a built workspace (scripts/build.sh).
 set -euo pipefail
-ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-BUILD_DIR="${BUILD_DIR:-$ROOT/build}"
+# shellcheck source=scripts/build_paths.sh
+source "$(dirname "${BASH_SOURCE[0]}")/build_paths.sh"
+ROOT="$PADEPTH_ROOT"
 OUT="${1:-$BUILD_DIR/soak}"
 MINUTES="${MINUTES:-10}"; RATE="${RATE:-30}"; WIDTH="${WIDTH:-640}"; HEIGHT="${HEIGHT:-480}"
 MODEL="${MODEL:-$ROOT/models/default_cpp_pda.pt}"; THREADS="${THREADS:-}"; PORT="${PORT:-11411}"
 RENDER_THREADS="${RENDER_THREADS:-1}"
 export PATH="/usr/bin:$PATH" OMP_WAIT_POLICY="${OMP_WAIT_POLICY:-PASSIVE}"
 export ROS_HOSTNAME=localhost ROS_MASTER_URI="http://localhost:$PORT"
-[ -f "$BUILD_DIR/devel/setup.bash" ] || { echo "soak_nodelet: no $BUILD_DIR/devel/setup.bash; run scripts/build.sh first" >&2; exit 1; }
+[ -f "$DEVEL_DIR/setup.bash" ] || { echo "soak_nodelet: no $DEVEL_DIR/setup.bash; run scripts/build.sh first" >&2; exit 1; }
 # shellcheck disable=SC1091
-set +u; source "$BUILD_DIR/devel/setup.bash"; set -u
+set +u; source "$DEVEL_DIR/setup.bash"; set -u
 mkdir -p "$OUT"
 SECONDS_TOTAL=$(awk -v m="$MINUTES" 'BEGIN { printf "%d", m * 60 }')
 pids=()
