@@ -35,18 +35,24 @@ find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(Threads REQUIRED)
 
-if(PADEPTH_WITH_ROS)
-  catkin_package(
-    INCLUDE_DIRS include
-    LIBRARIES pose_aware_depth_core pose_aware_depth_inference pose_aware_depth_ros
-    CATKIN_DEPENDS message_runtime std_msgs sensor_msgs
-    DEPENDS OpenCV)
-else()
-  catkin_package(
-    INCLUDE_DIRS include
-    LIBRARIES pose_aware_depth_core
-    DEPENDS OpenCV)
+# One catkin_package() for every layer set; its CATKIN_DEPENDS are the packages whose headers the
+# public ROS headers include (catkin_lint checks them against the find_package components).
+set(PADEPTH_EXPORTED_LIBRARIES pose_aware_depth_core)
+set(PADEPTH_CATKIN_DEPENDS)
+if(PADEPTH_WITH_TORCH)
+  list(APPEND PADEPTH_EXPORTED_LIBRARIES pose_aware_depth_inference)
 endif()
+if(PADEPTH_WITH_ROS)
+  list(APPEND PADEPTH_EXPORTED_LIBRARIES pose_aware_depth_ros)
+  set(PADEPTH_CATKIN_DEPENDS ${PADEPTH_CATKIN_COMPONENTS})
+  list(REMOVE_ITEM PADEPTH_CATKIN_DEPENDS message_generation)
+  list(APPEND PADEPTH_CATKIN_DEPENDS message_runtime)
+endif()
+catkin_package(
+  INCLUDE_DIRS include
+  LIBRARIES ${PADEPTH_EXPORTED_LIBRARIES}
+  CATKIN_DEPENDS ${PADEPTH_CATKIN_DEPENDS}
+  DEPENDS OpenCV)
 
 set(PADEPTH_WARNINGS -Wall -Wextra -Wno-unused-parameter)
 
@@ -95,7 +101,7 @@ endif()
 if(PADEPTH_WITH_ROS)
   file(GLOB PADEPTH_ROS_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/ros/*.cpp)
   add_library(pose_aware_depth_ros ${PADEPTH_ROS_SOURCES})
-  target_include_directories(pose_aware_depth_ros PUBLIC ${catkin_INCLUDE_DIRS})
+  include_directories(SYSTEM ${catkin_INCLUDE_DIRS})
   target_link_libraries(pose_aware_depth_ros PUBLIC pose_aware_depth_inference ${catkin_LIBRARIES})
   add_dependencies(pose_aware_depth_ros ${PROJECT_NAME}_generate_messages_cpp ${catkin_EXPORTED_TARGETS})
   target_compile_options(pose_aware_depth_ros PRIVATE ${PADEPTH_WARNINGS})
@@ -173,6 +179,12 @@ if(CATKIN_ENABLE_TESTING)
     catkin_add_gtest(test_install test/install/test_install.cpp)
     target_compile_definitions(test_install PRIVATE PADEPTH_BUILD_DIR="${CMAKE_BINARY_DIR}")
     add_dependencies(test_install padepth pose_aware_depth_ros replay_evaluator synthetic_camera)
+    # The package as rosrun / rospack / pluginlib see it, and catkin_lint (run in the catkin
+    # workspace that scripts/run_tests.sh builds).
+    catkin_add_gtest(test_catkin_package test/install/test_catkin_package.cpp)
+    target_compile_definitions(test_catkin_package PRIVATE PADEPTH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+      PADEPTH_DEVEL_DIR="${CATKIN_DEVEL_PREFIX}")
+    add_dependencies(test_catkin_package padepth pose_aware_depth_ros replay_evaluator synthetic_camera)
 
     find_package(rostest REQUIRED)
     # Small untrained TorchScript models for the ROS tests, made at build time by one python run

@@ -16,7 +16,9 @@ launcher=()
 if [ "${PADEPTH_CCACHE:-1}" != "0" ] && command -v ccache > /dev/null; then
   launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
 fi
-mkdir -p "$BUILD_DIR"
+mkdir -p "$BUILD_DIR" "$DEVEL_DIR"
+# Build outputs are not package sources: catkin, catkin_lint and rospack skip folders holding this file.
+touch "$BUILD_DIR/CATKIN_IGNORE" "$DEVEL_DIR/CATKIN_IGNORE"
 if [ ! -f "$BUILD_DIR/CMakeCache.txt" ]; then
   if ! cmake -S "$ROOT" -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release \
       -DPYTHON_EXECUTABLE=/usr/bin/python3 -DPython3_EXECUTABLE=/usr/bin/python3 \

@@ -1,0 +1,39 @@
+#!/bin/bash
+# Builds pose_aware_depth the way a ROS user does: a catkin workspace WS (default build/catkin_ws)
+# whose src/pose_aware_depth holds a copy of this checkout's files (tracked and untracked, not
+# ignored), then `catkin_make` (Release) in WS. Rerunning refreshes the copy (rsync keeps the times of
+# unchanged files, so the rebuild is incremental). The test suite runs in this workspace
+# (scripts/run_tests.sh): rosrun, roslaunch, rostest and pluginlib see the package exactly as in a
+# user's workspace. Extra arguments go to catkin_make (e.g. a target: `tests`, `run_tests`).
+# Environment: JOBS (default: all cores), PADEPTH_CCACHE=0 to build without ccache.
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+WS="${1:-$ROOT/build/catkin_ws}"
+shift || true
+export PATH="/usr/bin:$PATH"
+JOBS="${JOBS:-$(nproc)}"
+command -v catkin_make > /dev/null || { echo "catkin_workspace: catkin_make not found; run scripts/install_deps.sh" >&2; exit 1; }
+command -v rsync > /dev/null || { echo "catkin_workspace: rsync not found; run scripts/install_deps.sh" >&2; exit 1; }
+mkdir -p "$WS/src/pose_aware_depth"
+list="$(mktemp)"
+trap 'rm -f "$list"' EXIT
+if git -C "$ROOT" rev-parse --is-inside-work-tree > /dev/null 2>&1; then
+  git -C "$ROOT" ls-files -z --cached --others --exclude-standard > "$list"
+else
+  # Not a git checkout (a source tarball): everything but build outputs.
+  (cd "$ROOT" && find . -path ./build -prune -o -path ./devel -prune -o -path ./install -prune \
+      -o -path './build_*' -prune -o -path ./demo_out -prune -o -path ./.git -prune -o -type f -printf '%P\0') > "$list"
+fi
+rsync -a --from0 --files-from="$list" "$ROOT/" "$WS/src/pose_aware_depth/"
+# Files that left the checkout leave the copy too (rsync --files-from deletes nothing).
+wanted="$(mktemp)"; present="$(mktemp)"
+trap 'rm -f "$list" "$wanted" "$present"' EXIT
+sort -z "$list" > "$wanted"
+(cd "$WS/src/pose_aware_depth" && find . -type f -printf '%P\0' | sort -z) > "$present"
+(cd "$WS/src/pose_aware_depth" && comm -z -23 "$present" "$wanted" | xargs -0 -r rm -f --)
+args=(-DCMAKE_BUILD_TYPE=Release -DPYTHON_EXECUTABLE=/usr/bin/python3 -DPython3_EXECUTABLE=/usr/bin/python3)
+if [ "${PADEPTH_CCACHE:-1}" != "0" ] && command -v ccache > /dev/null; then
+  args+=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+fi
+cd "$WS"
+catkin_make "${args[@]}" -j"$JOBS" "$@"
