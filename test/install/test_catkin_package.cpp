@@ -53,9 +53,19 @@ TEST(CatkinPackage, RosrunResolvesEachNodeToOneExecutable) {
 }
 
 TEST(CatkinPackage, PluginlibDeclaresTheNodelet) {
-  const Result r = run("rosrun nodelet declared_nodelets");
+  // What pluginlib reads (nodelet's own declared_nodelets needs a rosdep database, which an offline
+  // machine lacks): the package exports nodelet_plugins.xml, which names the DepthNodelet class and a
+  // library that this build made.
+  const Result r = run("rospack plugins --attrib=plugin nodelet");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_NE(r.output.find("pose_aware_depth/DepthNodelet"), std::string::npos) << r.output;
+  const std::string key = "pose_aware_depth ";
+  const std::size_t at = r.output.find(key);
+  ASSERT_NE(at, std::string::npos) << r.output;
+  const std::string xml = trimmed(r.output.substr(at + key.size(), r.output.find('\n', at) - at - key.size()));
+  const std::string text = pose_aware_depth::test_shell::readText(xml);
+  EXPECT_NE(text.find("pose_aware_depth/DepthNodelet"), std::string::npos) << xml;
+  EXPECT_NE(text.find("path=\"lib/libpose_aware_depth_ros\""), std::string::npos) << text;
+  EXPECT_TRUE(fs::is_regular_file(fs::path(PADEPTH_DEVEL_DIR) / "lib/libpose_aware_depth_ros.so"));
   const Result pkg = run("rospack find pose_aware_depth");
   ASSERT_EQ(pkg.exit_code, 0) << pkg.output;
   EXPECT_TRUE(fs::equivalent(trimmed(pkg.output), PADEPTH_SOURCE_DIR)) << pkg.output;
@@ -77,3 +87,8 @@ TEST(CatkinPackage, CatkinLintIsClean) {
 }
 
 }  // namespace
+
+int main(int argc, char** argv) {
+  ::testing::InitGoogleTest(&argc, argv);
+  return RUN_ALL_TESTS();
+}
