@@ -24,12 +24,14 @@ set(PADEPTH_CATKIN_COMPONENTS)
 if(PADEPTH_WITH_ROS)
   set(PADEPTH_CATKIN_COMPONENTS roscpp nodelet pluginlib image_transport cv_bridge sensor_msgs std_msgs
     geometry_msgs diagnostic_updater diagnostic_msgs tf2 tf2_ros tf2_eigen tf2_msgs tf2_geometry_msgs
-    rosbag roslib message_generation)
+    rosbag roslib message_generation dynamic_reconfigure message_filters)
 endif()
 find_package(catkin REQUIRED COMPONENTS ${PADEPTH_CATKIN_COMPONENTS})
 if(PADEPTH_WITH_ROS)
   add_message_files(DIRECTORY msg FILES PosePrior.msg)
   generate_messages(DEPENDENCIES std_msgs)
+  # The nodelet's runtime-tunable parameters (README "Nodes"): pose_aware_depth/DepthNodeletConfig.h.
+  generate_dynamic_reconfigure_options(cfg/DepthNodelet.cfg)
 endif()
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
@@ -97,7 +99,8 @@ if(PADEPTH_WITH_ROS)
   add_library(pose_aware_depth_ros ${PADEPTH_ROS_SOURCES})
   target_include_directories(pose_aware_depth_ros PUBLIC ${catkin_INCLUDE_DIRS})
   target_link_libraries(pose_aware_depth_ros PUBLIC pose_aware_depth_inference ${catkin_LIBRARIES})
-  add_dependencies(pose_aware_depth_ros ${PROJECT_NAME}_generate_messages_cpp ${catkin_EXPORTED_TARGETS})
+  add_dependencies(pose_aware_depth_ros ${PROJECT_NAME}_generate_messages_cpp ${PROJECT_NAME}_gencfg
+    ${catkin_EXPORTED_TARGETS})
   target_compile_options(pose_aware_depth_ros PRIVATE ${PADEPTH_WARNINGS})
   # The nodelet plugin library (nodelet_plugins.xml names it as lib/libpose_aware_depth_ros).
   install(TARGETS pose_aware_depth_ros
@@ -205,7 +208,8 @@ if(CATKIN_ENABLE_TESTING)
         target_include_directories(${name} PRIVATE ${GTEST_INCLUDE_DIRS} ${PROJECT_SOURCE_DIR}/test/ros)
         target_link_libraries(${name} ${GTEST_LIBRARIES} pose_aware_depth_ros ${catkin_LIBRARIES})
         target_compile_definitions(${name} PRIVATE PADEPTH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-          PADEPTH_TEST_MODEL_DIR="${PADEPTH_ROS_TEST_MODELS}")
+          PADEPTH_TEST_MODEL_DIR="${PADEPTH_ROS_TEST_MODELS}"
+          PADEPTH_EXE="${CATKIN_DEVEL_PREFIX}/lib/${PROJECT_NAME}/padepth")
         add_dependencies(${name} padepth padepth_ros_test_models)
         if(TARGET tests)
           add_dependencies(tests ${name} padepth_ros_test_models)

@@ -36,6 +36,8 @@
   <depend>tf2_geometry_msgs</depend>
   <depend>rosbag</depend>
   <depend>roslib</depend>
+  <depend>dynamic_reconfigure</depend>
+  <depend>message_filters</depend>
   <exec_depend>depth_image_proc</exec_depend>
   <exec_depend>rviz</exec_depend>
 

@@ -33,9 +33,12 @@ imu_max_gap: 0.5            # s; a longer gap restarts the filter
 # Output.
 output_resolution: input    # input (the camera's size and K) | model (the network's size, scaled K)
 publish_cpp_map: true       # advertise cpp_map (computed only while it has subscribers)
+max_output_rate: 0.0        # Hz (wall time) the worker may start frames at; 0 = unlimited
+# Changeable while running (dynamic_reconfigure, cfg/DepthNodelet.cfg): fixed_pitch_deg, fixed_roll_deg,
+# fixed_height_m, on_stale_pose, max_pose_age, max_output_rate.
 
 # Plumbing.
-image_transport: raw        # transport of the input image (raw, compressed, ...)
+image_transport: raw        # raw | compressed (<image>/compressed, decoded here) | another plugin
 queue_size: 5               # image + camera_info subscriber queue
 imu_queue_size: 400         # IMU subscriber queue (2 s at 200 Hz)
 warn_period: 5.0            # s between repeats of one kind of input warning

@@ -7,15 +7,18 @@
 
 #include <boost/bind/bind.hpp>
 #include <diagnostic_msgs/DiagnosticStatus.h>
+#include <dynamic_reconfigure/server.h>
 #include <image_transport/camera_common.h>
 #include <pluginlib/class_list_macros.hpp>
 #include <ros/package.h>
 #include <tf2_ros/buffer.h>
 #include <tf2_ros/transform_listener.h>
 
+#include "pose_aware_depth/DepthNodeletConfig.h"
 #include "pose_aware_depth/PosePrior.h"
 #include "pose_aware_depth/core/error.h"
 #include "pose_aware_depth/inference/model_contract.h"
+#include "pose_aware_depth/ros/compressed_image.h"
 #include "pose_aware_depth/ros/conversions.h"
 
 namespace pose_aware_depth {
@@ -32,6 +35,7 @@ std::string fixed3(double v) {
 }  // namespace
 
 DepthNodelet::~DepthNodelet() {
+  reconfigure_.reset();  // no reconfigureCb from here on
   // Stop the worker first: its waits are all timed (slot take 0.1 s, tf / IMU waits of tf_timeout /
   // imu_wait), so the join ends after at most one forward.
   stop_ = true;
@@ -75,7 +79,13 @@ bool DepthNodelet::readParameters(FramePipelineConfig* c) {
   pnh.param("queue_size", queue_size_, 5);
   pnh.param("imu_queue_size", imu_queue_size_, 400);
   pnh.param("warn_period", warn_period_s_, 5.0);
+  double max_rate = 0.0;
+  pnh.param("max_output_rate", max_rate, 0.0);
   try {
+    if (!(std::isfinite(max_rate) && max_rate >= 0.0)) {
+      throw InputError("max_output_rate " + std::to_string(max_rate) + " Hz must be finite and >= 0 (0 = unlimited)");
+    }
+    max_output_rate_ = max_rate;
     c->pose.source = parsePoseSource(pose_source);
     c->pose.height_source = parseHeightSource(height_source, c->pose.source);
     c->pose.on_stale = parseStalePolicy(on_stale);
@@ -96,6 +106,10 @@ void DepthNodelet::onInit() {
   image_topic_ = nh.resolveName("image");
   info_topic_ = image_transport::getCameraInfoTopic(image_topic_);
   imu_topic_ = nh.resolveName("imu");
+  compressed_topic_ = image_topic_ + "/compressed";
+  std::string transport;
+  pnh.param<std::string>("image_transport", transport, "raw");
+  compressed_input_ = transport == "compressed";
 
   // Nothing below may throw out of onInit: a bad model or parameter leaves the nodelet loaded, idle
   // and reporting ERROR, and the manager (and its other nodelets) untouched.
@@ -157,7 +171,52 @@ void DepthNodelet::onInit() {
     pub_prior_ = nh.advertise<PosePrior>("pose_prior", 5, ros_cb, ros_cb);
     if (publish_cpp_map_) pub_cpp_ = it_->advertise("cpp_map", 1, it_cb, it_cb);
   }
-  if (pipeline_) worker_ = std::thread(&DepthNodelet::workerLoop, this);
+  if (pipeline_) {
+    // Compressed input: the two subscribers stay unsubscribed until an output is (connectCb).
+    compressed_sync_.reset(new message_filters::TimeSynchronizer<sensor_msgs::CompressedImage, sensor_msgs::CameraInfo>(
+        sub_compressed_, sub_compressed_info_, static_cast<uint32_t>(queue_size_)));
+    compressed_sync_->registerCallback(boost::bind(&DepthNodelet::compressedCb, this, boost::placeholders::_1,
+                                                   boost::placeholders::_2));
+    // Starts from the parameters readParameters() read (the server takes them from the parameter
+    // server) and calls reconfigureCb once with them.
+    reconfigure_.reset(new dynamic_reconfigure::Server<DepthNodeletConfig>(reconfigure_mutex_, pnh));
+    reconfigure_->setCallback(boost::bind(&DepthNodelet::reconfigureCb, this, boost::placeholders::_1,
+                                          boost::placeholders::_2));
+    worker_ = std::thread(&DepthNodelet::workerLoop, this);
+  }
+}
+
+void DepthNodelet::reconfigureCb(DepthNodeletConfig& c, uint32_t /*level*/) {
+  const PoseTunables now = pipeline_->poseTunables();
+  PoseTunables t = now;
+  t.fixed.pitch = c.fixed_pitch_deg * kDeg;
+  t.fixed.roll = c.fixed_roll_deg * kDeg;
+  t.fixed.height = c.fixed_height_m;
+  t.max_pose_age_s = c.max_pose_age;
+  bool ok = true;
+  try {
+    t.on_stale = parseStalePolicy(c.on_stale_pose);
+    pipeline_->setPoseTunables(t);
+  } catch (const InputError& e) {
+    ok = false;
+    NODELET_WARN_STREAM("dynamic_reconfigure: " << e.what() << "; the pose parameters keep their values");
+  }
+  if (!ok) {
+    c.fixed_pitch_deg = now.fixed.pitch / kDeg;
+    c.fixed_roll_deg = now.fixed.roll / kDeg;
+    c.fixed_height_m = now.fixed.height;
+    c.on_stale_pose = stalePolicyName(now.on_stale);
+    c.max_pose_age = now.max_pose_age_s;
+  }
+  if (std::isfinite(c.max_output_rate) && c.max_output_rate >= 0.0) {
+    max_output_rate_ = c.max_output_rate;
+  } else {
+    c.max_output_rate = max_output_rate_;
+  }
+  NODELET_INFO_STREAM("parameters: fixed pose " << c.fixed_pitch_deg << " deg, " << c.fixed_roll_deg << " deg, "
+                      << c.fixed_height_m << " m; on_stale_pose " << c.on_stale_pose << ", max_pose_age "
+                      << c.max_pose_age << " s; max_output_rate " << c.max_output_rate << " Hz"
+                      << (c.max_output_rate > 0.0 ? "" : " (unlimited)"));
 }
 
 bool DepthNodelet::anyOutputSubscribed() const {
@@ -171,6 +230,8 @@ void DepthNodelet::connectCb() {
   if (!anyOutputSubscribed()) {
     if (subscribed_) {
       sub_camera_.shutdown();
+      sub_compressed_.unsubscribe();
+      sub_compressed_info_.unsubscribe();
       sub_imu_.shutdown();
       slot_.clear();
       subscribed_ = false;
@@ -182,7 +243,13 @@ void DepthNodelet::connectCb() {
   ros::NodeHandle& nh = getNodeHandle();
   image_transport::TransportHints hints("raw", ros::TransportHints(), getPrivateNodeHandle(), "image_transport");
   try {
-    sub_camera_ = it_->subscribeCamera("image", static_cast<uint32_t>(queue_size_), &DepthNodelet::cameraCb, this, hints);
+    if (compressed_input_) {
+      const uint32_t q = static_cast<uint32_t>(queue_size_);
+      sub_compressed_.subscribe(nh, compressed_topic_, q);
+      sub_compressed_info_.subscribe(nh, info_topic_, q);
+    } else {
+      sub_camera_ = it_->subscribeCamera("image", static_cast<uint32_t>(queue_size_), &DepthNodelet::cameraCb, this, hints);
+    }
   } catch (const std::exception& e) {
     // An unknown transport (plugin not installed) must not escape into the manager's threads.
     subscribe_error_ = "cannot subscribe " + image_topic_ + " with image_transport '" + hints.getTransport() +
@@ -204,7 +271,16 @@ void DepthNodelet::cameraCb(const sensor_msgs::ImageConstPtr& image, const senso
     std::lock_guard<std::mutex> lock(stats_mutex_);
     ++stats_.received;
   }
-  slot_.put(Frame{image, info, ros::WallTime::now()});  // replaces (and counts) an unprocessed frame
+  slot_.put(Frame{image, nullptr, info, ros::WallTime::now()});  // replaces (and counts) an unprocessed frame
+}
+
+void DepthNodelet::compressedCb(const sensor_msgs::CompressedImageConstPtr& image,
+                                const sensor_msgs::CameraInfoConstPtr& info) {
+  {
+    std::lock_guard<std::mutex> lock(stats_mutex_);
+    ++stats_.received;
+  }
+  slot_.put(Frame{nullptr, image, info, ros::WallTime::now()});
 }
 
 void DepthNodelet::imuCb(const sensor_msgs::ImuConstPtr& msg) {
@@ -273,9 +349,25 @@ void DepthNodelet::warnInput(const std::string& kind, const std::string& topic, 
 void DepthNodelet::workerLoop() {
   // LibTorch applies the thread count per calling thread on first use: set it here as well.
   setTorchThreads(num_threads_);
+  bool started_one = false;
+  SteadyClock::time_point last_start;
   while (!stop_) {
+    // Rate limit: wait until 1 / max_output_rate after the previous frame's start, then take the
+    // newest frame (the slot replaces older ones meanwhile). Short sleeps keep stop_ and a changed
+    // rate noticed.
+    const double rate = max_output_rate_;
+    if (rate > 0.0 && started_one) {
+      const auto next = last_start + std::chrono::duration_cast<SteadyClock::duration>(std::chrono::duration<double>(1.0 / rate));
+      const auto wait = next - SteadyClock::now();
+      if (wait > SteadyClock::duration::zero()) {
+        std::this_thread::sleep_for(std::min<SteadyClock::duration>(wait, std::chrono::milliseconds(100)));
+        continue;
+      }
+    }
     Frame f;
     if (!slot_.take(&f, std::chrono::milliseconds(100))) continue;
+    started_one = true;
+    last_start = SteadyClock::now();
     try {
       processFrame(f);
     } catch (const std::exception& e) {
@@ -291,15 +383,24 @@ void DepthNodelet::workerLoop() {
 
 void DepthNodelet::processFrame(const Frame& f) {
   const auto t0 = SteadyClock::now();
-  const sensor_msgs::Image& img = *f.image;
+  const std_msgs::Header& header = f.compressed ? f.compressed->header : f.image->header;
   FrameInput in;
-  const ros_conv::InputProblem enc = ros_conv::rgbFromImage(f.image, &in.rgb);
-  if (!enc.ok()) {
-    warnInput("bad_image", image_topic_, enc.what, enc.fix);
-    return;
+  if (f.compressed) {
+    const ros_conv::InputProblem dec = ros_conv::rgbFromCompressed(*f.compressed, &in.rgb);
+    if (!dec.ok()) {
+      warnInput("bad_compressed_image", compressed_topic_, dec.what, dec.fix);
+      return;
+    }
+  } else {
+    const ros_conv::InputProblem enc = ros_conv::rgbFromImage(f.image, &in.rgb);
+    if (!enc.ok()) {
+      warnInput("bad_image", image_topic_, enc.what, enc.fix);
+      return;
+    }
   }
-  const ros_conv::CameraInfoResult ci =
-      ros_conv::intrinsicsFromCameraInfo(*f.info, static_cast<int>(img.width), static_cast<int>(img.height));
+  const int width = f.compressed ? in.rgb.cols : static_cast<int>(f.image->width);
+  const int height = f.compressed ? in.rgb.rows : static_cast<int>(f.image->height);
+  const ros_conv::CameraInfoResult ci = ros_conv::intrinsicsFromCameraInfo(*f.info, width, height);
   if (!ci.problem.ok()) {
     const bool size = ci.problem.what.find("size") != std::string::npos;
     warnInput(size ? "camera_info_size" : "bad_camera_info", info_topic_, ci.problem.what, ci.problem.fix);
@@ -313,8 +414,8 @@ void DepthNodelet::processFrame(const Frame& f) {
               "already rectified, this warning can be ignored");
   }
   in.intrinsics = ci.intrinsics;
-  in.stamp = img.header.stamp;
-  in.frame_id = ros_conv::tfFrameId(img.header.frame_id);
+  in.stamp = header.stamp;
+  in.frame_id = ros_conv::tfFrameId(header.frame_id);
   if (in.frame_id.empty() && pipeline_->needsTf()) {
     warnInput("empty_frame_id", image_topic_, "image header has an empty frame_id, so tf cannot place the camera",
               "set the camera driver's frame_id to its optical frame (REP 103, e.g. camera_color_optical_frame)");
@@ -349,7 +450,6 @@ void DepthNodelet::processFrame(const Frame& f) {
   }
   if (r.outcome != FrameOutcome::kDepth) return;
 
-  const std_msgs::Header& header = img.header;
   pub_depth_.publish(ros_conv::depthToMsg(r.depth, header), ros_conv::cameraInfoFor(r.intrinsics, header));
   if (pub_prior_.getNumSubscribers() > 0) {
     pub_prior_.publish(ros_conv::posePriorToMsg(r.prior, header));
@@ -427,6 +527,8 @@ void DepthNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
   stat.add("pose_status", s.pose_status);
   stat.add("pose_age_s", s.pose_age_s);
   stat.add("inputs_subscribed", subscribed_ ? "true" : "false");
+  stat.add("input_transport", compressed_input_ ? "compressed (decoded by this node)" : "image_transport");
+  stat.add("max_output_rate_hz", max_output_rate_.load());
   stat.add("input_rate_hz", in_rate);
   stat.add("output_rate_hz", out_rate);
   stat.add("inference_latency_ms", predict_ms);

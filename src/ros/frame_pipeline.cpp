@@ -405,7 +405,42 @@ FramePipeline::RawPose FramePipeline::lookupPose(const FrameInput& in, const TfL
 
 // ---- the frame -----------------------------------------------------------------------------------
 
+PoseTunables PoseTunables::of(const PosePolicy& policy) {
+  PoseTunables t;
+  t.fixed = policy.fixed;
+  t.on_stale = policy.on_stale;
+  t.max_pose_age_s = policy.max_pose_age_s;
+  return t;
+}
+
+void FramePipeline::setPoseTunables(const PoseTunables& t) {
+  std::lock_guard<std::mutex> lock(tunables_mutex_);
+  // Checked as the whole policy would be, so the rules stay in PosePolicy::validate().
+  PosePolicy check = config_.pose;
+  check.fixed = t.fixed;
+  check.on_stale = t.on_stale;
+  check.max_pose_age_s = t.max_pose_age_s;
+  check.validate();
+  tunables_ = t;
+  tunables_pending_ = true;
+}
+
+PoseTunables FramePipeline::poseTunables() const {
+  std::lock_guard<std::mutex> lock(tunables_mutex_);
+  return tunables_pending_ ? tunables_ : PoseTunables::of(config_.pose);
+}
+
 FrameResult FramePipeline::process(const FrameInput& in, const TfLookup* tf, bool want_cpp_map) {
+  {
+    // Only this thread writes config_.pose; setPoseTunables() hands its values over here.
+    std::lock_guard<std::mutex> lock(tunables_mutex_);
+    if (tunables_pending_) {
+      config_.pose.fixed = tunables_.fixed;
+      config_.pose.on_stale = tunables_.on_stale;
+      config_.pose.max_pose_age_s = tunables_.max_pose_age_s;
+      tunables_pending_ = false;
+    }
+  }
   FrameResult r;
   if (last_width_ != 0 && (in.intrinsics.width != last_width_ || in.intrinsics.height != last_height_)) {
     r.size_changed = true;  // the predictor's and our encoder caches key on the intrinsics

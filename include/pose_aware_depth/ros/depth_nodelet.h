@@ -6,7 +6,13 @@
 // parameters, lazy subscriptions, a one-slot latest-frame hand-off to a worker thread, publishing,
 // throttled warnings and diagnostics.
 //
-// Threads: ROS callbacks (image, IMU, connect, diagnostics timer) run on the manager's threads and
+// Compressed colour input (parameter image_transport: compressed) is subscribed here, not through an
+// image_transport plugin (Debian ships none): <image>/compressed + camera_info paired by exact stamp,
+// decoded on the worker (ros_conv::rgbFromCompressed), so a dropped frame costs no decode.
+// dynamic_reconfigure (cfg/DepthNodelet.cfg) changes the fixed pose, the staleness policy and the
+// output rate limit of the running nodelet; see reconfigureCb.
+//
+// Threads: ROS callbacks (image, IMU, connect, diagnostics timer, reconfigure) run on the manager's threads and
 // never block (the image callback only stores the frame in the slot); the worker thread takes the
 // newest frame, waits briefly for tf / IMU at its stamp, runs the pipeline and publishes.
 #include <atomic>
@@ -17,11 +23,15 @@
 #include <string>
 #include <thread>
 
+#include <boost/thread/recursive_mutex.hpp>
 #include <diagnostic_updater/diagnostic_updater.h>
 #include <image_transport/image_transport.h>
+#include <message_filters/subscriber.h>
+#include <message_filters/time_synchronizer.h>
 #include <nodelet/nodelet.h>
 #include <ros/ros.h>
 #include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/CompressedImage.h>
 #include <sensor_msgs/Image.h>
 #include <sensor_msgs/Imu.h>
 
@@ -32,8 +42,14 @@ namespace tf2_ros {
 class Buffer;
 class TransformListener;
 }
+namespace dynamic_reconfigure {
+template <class ConfigType>
+class Server;
+}
 
 namespace pose_aware_depth {
+
+class DepthNodeletConfig;  // generated from cfg/DepthNodelet.cfg
 
 class DepthNodelet : public nodelet::Nodelet {
  public:
@@ -42,7 +58,8 @@ class DepthNodelet : public nodelet::Nodelet {
 
  private:
   struct Frame {
-    sensor_msgs::ImageConstPtr image;
+    sensor_msgs::ImageConstPtr image;                 ///< raw input, or
+    sensor_msgs::CompressedImageConstPtr compressed;  ///< compressed input (decoded on the worker)
     sensor_msgs::CameraInfoConstPtr info;
     ros::WallTime received;
   };
@@ -51,7 +68,12 @@ class DepthNodelet : public nodelet::Nodelet {
   bool readParameters(FramePipelineConfig* config);
   void connectCb();
   void cameraCb(const sensor_msgs::ImageConstPtr& image, const sensor_msgs::CameraInfoConstPtr& info);
+  void compressedCb(const sensor_msgs::CompressedImageConstPtr& image,
+                    const sensor_msgs::CameraInfoConstPtr& info);
   void imuCb(const sensor_msgs::ImuConstPtr& msg);
+  /// dynamic_reconfigure: hands the pose values to the pipeline (a rejected value is put back in
+  /// `config`, so the server reports what is in use) and sets the rate limit.
+  void reconfigureCb(DepthNodeletConfig& config, uint32_t level);
   void workerLoop();
   void processFrame(const Frame& frame);
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat);
@@ -69,6 +91,10 @@ class DepthNodelet : public nodelet::Nodelet {
   bool publish_cpp_map_ = true;
   double warn_period_s_ = 5.0;
   std::string image_topic_, info_topic_, imu_topic_;
+  bool compressed_input_ = false;  // image_transport: compressed (our own subscription)
+  std::string compressed_topic_;   // <image>/compressed
+  /// Most frames per second the worker starts (wall time); 0 = unlimited. Set by reconfigureCb.
+  std::atomic<double> max_output_rate_{0.0};
 
   std::unique_ptr<FramePipeline> pipeline_;
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
@@ -80,12 +106,20 @@ class DepthNodelet : public nodelet::Nodelet {
   std::mutex connect_mutex_;
   std::unique_ptr<image_transport::ImageTransport> it_;
   image_transport::CameraSubscriber sub_camera_;
+  message_filters::Subscriber<sensor_msgs::CompressedImage> sub_compressed_;
+  message_filters::Subscriber<sensor_msgs::CameraInfo> sub_compressed_info_;
+  std::unique_ptr<message_filters::TimeSynchronizer<sensor_msgs::CompressedImage, sensor_msgs::CameraInfo>>
+      compressed_sync_;
   ros::Subscriber sub_imu_;
   image_transport::CameraPublisher pub_depth_;
   image_transport::Publisher pub_cpp_;
   ros::Publisher pub_prior_;
   std::atomic<bool> subscribed_{false};
   std::string subscribe_error_;  // set (under connect_mutex_) when the input transport cannot be loaded
+
+  // Declared after pipeline_: destroyed (and so stops calling reconfigureCb) before it.
+  boost::recursive_mutex reconfigure_mutex_;  // dynamic_reconfigure::Server takes a boost mutex
+  std::unique_ptr<dynamic_reconfigure::Server<DepthNodeletConfig>> reconfigure_;
 
   // Worker.
   LatestSlot<Frame> slot_;

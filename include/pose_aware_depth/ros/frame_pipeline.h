@@ -81,6 +81,17 @@ struct FramePipelineConfig {
   ImuGravityEstimatorParams imu;
 };
 
+/// The part of the pose policy that may change while the pipeline runs (the nodelet's
+/// dynamic_reconfigure parameters fixed_pitch_deg, fixed_roll_deg, fixed_height_m, on_stale_pose,
+/// max_pose_age). Units as in PosePolicy: radians, metres, seconds.
+struct PoseTunables {
+  CameraPose fixed;
+  StalePolicy on_stale = StalePolicy::kSkip;
+  double max_pose_age_s = 0.2;
+  /// The values of `policy`.
+  static PoseTunables of(const PosePolicy& policy);
+};
+
 /// Values of PosePrior.msg's source fields (same numbers).
 enum class PriorSource : std::uint8_t { kImu = 0, kTf = 1, kFixed = 2, kPredicted = 3, kNone = 4 };
 
@@ -161,6 +172,14 @@ class FramePipeline {
   /// Forgets the IMU estimate (e.g. when the clock jumped backwards).
   void resetImu() { imu_.reset(); }
 
+  /// Replaces the tunable part of the pose policy. Thread-safe (any thread, e.g. a dynamic_reconfigure
+  /// callback while the worker is inside process()): the values are checked here (InputError naming
+  /// the parameter; nothing changes then) and take effect from the next process() call on, a frame
+  /// never sees half of an update.
+  void setPoseTunables(const PoseTunables& t);
+  /// The tunables in use, or pending for the next frame. Thread-safe.
+  PoseTunables poseTunables() const;
+
   /// Runs one frame. tf may be null when needsTf() is false. want_cpp_map: also compute the CPP map at
   /// the published resolution. Throws InputError only for a frame the predictor cannot take (which
   /// the callers' checks should have caught); pose problems are reported in the result.
@@ -174,6 +193,10 @@ class FramePipeline {
   void waitForImu(const ros::Time& stamp);
 
   FramePipelineConfig config_;
+  // setPoseTunables() stores here; process() copies them into config_.pose at its start.
+  mutable std::mutex tunables_mutex_;
+  PoseTunables tunables_;
+  bool tunables_pending_ = false;
   std::unique_ptr<DepthPredictor> predictor_;
   std::unique_ptr<PoseRegressor> regressor_;
   double ceiling_m_ = 3.0;
