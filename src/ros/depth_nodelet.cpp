@@ -504,7 +504,8 @@ void DepthNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
   } else if (!subscribed_) {
     stat.summary(DiagnosticStatus::OK, "idle: no output subscribers, inputs not subscribed");
   } else if (s.received == 0) {
-    stat.summary(DiagnosticStatus::WARN, "no frames received on " + image_topic_ + " + " + info_topic_);
+    stat.summary(DiagnosticStatus::WARN, "no frames received on " + (compressed_input_ ? compressed_topic_ : image_topic_) +
+                                             " + " + info_topic_);
   } else if (s.waiting_for_pose) {
     stat.summary(DiagnosticStatus::WARN, "waiting for pose: " + s.pose_status);
   } else if (s.published == 0 || out_rate == 0.0) {

@@ -33,6 +33,7 @@ TEST(NodeletModelError, BadModelsReportErrorAndTheManagerKeepsWorking) {
       {"cam_corrupt", "corrupt.pt", "corrupt.pt"},
       {"cam_no_contract", "no_contract.pt", "contract"},
       {"cam_bad_param", "tiny_cpp.pt", "pose_source 'gps' is not one of imu, tf, fixed, predicted"},
+      {"cam_bad_param_rate", "tiny_cpp.pt", "max_output_rate -1.000000 Hz must be finite and >= 0"},
   };
   std::vector<image_transport::CameraPublisher> inputs;
   std::vector<std::unique_ptr<OutputCollector>> outputs;
@@ -44,7 +45,7 @@ TEST(NodeletModelError, BadModelsReportErrorAndTheManagerKeepsWorking) {
     EXPECT_EQ(d.level, 2) << d.message;  // ERROR
     EXPECT_NE(d.message.find("model not loaded"), std::string::npos) << d.message;
     EXPECT_NE(d.message.find(c.reason), std::string::npos) << d.message;
-    if (c.ns != "cam_bad_param") {
+    if (c.ns.rfind("cam_bad_param", 0) != 0) {  // a parameter error names the parameter, not the path
       EXPECT_NE(d.message.find(models + "/" + c.model), std::string::npos) << d.message;  // the path
     }
     EXPECT_EQ(d.str("model_loaded"), "false");
