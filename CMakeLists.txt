@@ -32,7 +32,7 @@ if(PADEPTH_WITH_ROS)
   generate_messages(DEPENDENCIES std_msgs)
 endif()
 find_package(Eigen3 REQUIRED NO_MODULE)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
 find_package(Threads REQUIRED)
 
 if(PADEPTH_WITH_ROS)

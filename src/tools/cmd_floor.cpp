@@ -1,0 +1,102 @@
+// padepth floor: pitch, roll and height of one RGB-D frame from its depth (floor_estimator.h).
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <iomanip>
+#include <iostream>
+#include <limits>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "cli.h"
+#include "pose_aware_depth/core/array_io.h"
+#include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/floor_estimator.h"
+
+namespace pose_aware_depth {
+namespace {
+
+constexpr double kDeg = 180.0 / M_PI;
+
+cv::Mat readDepthFile(const std::string& path, double scale) {
+  std::string ext = path.size() >= 4 ? path.substr(path.size() - 4) : "";
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (ext == ".npy") {
+    const std::vector<cv::Mat> planes = readNpy(path);
+    if (planes.size() != 1) throw InputError(path + ": expected one H x W plane of depth in metres");
+    return planes[0];
+  }
+  if (ext != ".png") throw InputError(path + ": depth must be a 16-bit .png or a float32 .npy (metres)");
+  cv::Mat raw;
+  try {
+    raw = cv::imread(path, cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception& e) {
+    throw InputError(path + ": cannot decode (" + e.what() + ")");
+  }
+  if (raw.empty()) throw InputError(path + ": missing or not an image");
+  if (raw.type() != CV_16UC1) throw InputError(path + ": expected a 16-bit single-channel depth PNG");
+  cv::Mat m(raw.size(), CV_32FC1);
+  for (int r = 0; r < raw.rows; ++r)
+    for (int c = 0; c < raw.cols; ++c) {
+      const std::uint16_t v = raw.at<std::uint16_t>(r, c);
+      m.at<float>(r, c) = v == 0 ? std::numeric_limits<float>::quiet_NaN() : static_cast<float>(v * scale);
+    }
+  return m;
+}
+
+int runFloor(const std::vector<std::string>& args) {
+  cli::ArgParser p("floor",
+                   "Estimate the camera's pitch, roll and height above the floor from one depth image (the floor "
+                   "estimator: lowest well-supported horizontal plane, robust to tables and counters).");
+  p.option("depth", "FILE", "depth image: 16-bit PNG (see --depth-scale; 0 = invalid) or float32 .npy in metres "
+           "(NaN = invalid)", "", true);
+  p.option("depth-scale", "S", "metres per PNG unit: 0.001 for millimetres (7-Scenes, ScanNet, dataset folders), "
+           "0.0002 for TUM", "0.001");
+  p.option("fx", "F", "focal length along u, pixels", "", true);
+  p.option("fy", "F", "focal length along v, pixels (default: --fx)");
+  p.option("cx", "X", "principal point column, pixels (default: (W - 1) / 2)");
+  p.option("cy", "Y", "principal point row, pixels (default: (H - 1) / 2)");
+  p.option("seed", "N", "seed of the estimator's sampling", "1");
+  p.epilog(
+      "Prints pitch (deg, 90 = level), roll (deg, + = right side down) and height (m) with 1-sigma\n"
+      "uncertainties from the fit, the floor's inliers and residual. The camera's image 'up' (-y) must be\n"
+      "within 75 deg of true up; a view without floor is refused.\n\n"
+      "example:\n"
+      "  padepth floor --depth frame-000000.depth.png --fx 585 --cx 320 --cy 240");
+  if (!p.parse(args)) return 0;
+  const double scale = p.num("depth-scale");
+  if (!(scale > 0)) throw cli::UsageError("--depth-scale must be positive");
+  const cv::Mat depth = readDepthFile(p.str("depth"), scale);
+  CameraIntrinsics k;
+  k.width = depth.cols;
+  k.height = depth.rows;
+  k.fx = p.num("fx");
+  k.fy = p.isSet("fy") ? p.num("fy") : k.fx;
+  if (!(k.fx > 0) || !(k.fy > 0)) throw cli::UsageError("--fx and --fy must be positive");
+  k.cx = p.isSet("cx") ? p.num("cx") : (k.width - 1) / 2.0;
+  k.cy = p.isSet("cy") ? p.num("cy") : (k.height - 1) / 2.0;
+  FloorEstimatorOptions o;
+  o.seed = static_cast<std::uint64_t>(p.integer64("seed"));
+  o.manual_fix = "this view shows no usable floor; use a frame where the floor is in view";
+  FloorEstimate e;
+  try {
+    e = estimateFloorSingleFrame(depth, k, o);
+  } catch (const InputError& err) {
+    throw InputError(p.str("depth") + ": " + err.what());
+  }
+  const CameraPose pose = poseFromFloor(e, Eigen::Isometry3d::Identity());
+  const CameraPose sigma = poseSigmaFromFloor(e, Eigen::Isometry3d::Identity());
+  std::cout << std::fixed << std::setprecision(2) << "pitch " << pose.pitch * kDeg << " +- " << sigma.pitch * kDeg
+            << " deg\nroll " << pose.roll * kDeg << " +- " << sigma.roll * kDeg << " deg\n"
+            << std::setprecision(3) << "height " << pose.height << " +- " << sigma.height << " m\n"
+            << "floor: " << e.inliers << " inliers, residual " << e.residual_m * 1000.0 << " mm, "
+            << e.planes.size() << " horizontal plane(s); up in the camera frame (" << std::setprecision(4)
+            << e.up.x() << ", " << e.up.y() << ", " << e.up.z() << ")\n";
+  return 0;
+}
+
+}  // namespace
+
+PADEPTH_REGISTER_VERB("floor", "pitch, roll and height of one depth frame from its floor", runFloor);
+
+}  // namespace pose_aware_depth
