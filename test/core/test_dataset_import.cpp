@@ -225,8 +225,8 @@ TEST(DatasetImport, SevenScenesFlatFolderEstimatesTheFloor) {
   const Worst w = compare(o.out, truth, {0, 2, 4, 6});
   std::cout << "7-Scenes flat: worst pitch " << w.pitch / kDeg << " deg, roll " << w.roll / kDeg << " deg, height "
             << w.height << " m, depth " << w.depth << " m\n";
-  // Measured: pitch, roll < 0.01 deg, height < 1 mm (millimetre depth); depth exact to 0.5 mm (the
-  // source's own rounding). Bounds 0.2 deg, 5 mm, 0.5 mm.
+  // Measured: pitch, roll 4e-5 deg, height 4e-6 m (millimetre depth); depth equal to the source's
+  // millimetres (0.5 mm from the float truth). Bounds 0.2 deg, 5 mm, 0.5 mm.
   EXPECT_LT(w.pitch, 0.2 * kDeg);
   EXPECT_LT(w.roll, 0.2 * kDeg);
   EXPECT_LT(w.height, 0.005);
@@ -307,7 +307,8 @@ TEST(DatasetImport, TumWithGroundTruth) {
   const Worst w = compare(o.out, truth, {0, 1, 2, 3, 4, 5});
   std::cout << "TUM: worst pitch " << w.pitch / kDeg << " deg, roll " << w.roll / kDeg << " deg, height " << w.height
             << " m, depth " << w.depth << " m\n";
-  // Measured: see the print; depth: 1/5000 m source steps rounded to millimetres (<= 0.6 mm).
+  // Measured: pitch, roll 5e-5 deg, height 2e-6 m; depth 0.5 mm (1/5000 m source steps rounded to
+  // millimetres). Bounds 0.2 deg, 5 mm, 0.6 mm.
   EXPECT_LT(w.pitch, 0.2 * kDeg);
   EXPECT_LT(w.roll, 0.2 * kDeg);
   EXPECT_LT(w.height, 0.005);
@@ -322,6 +323,46 @@ TEST(DatasetImport, TumWithGroundTruth) {
   EXPECT_FALSE(fs::exists(o.out));
   o.skip_unmatched = true;
   EXPECT_NE(errorOf(o).find("no colour frame has a matching"), std::string::npos);
+  fs::remove_all(root);
+}
+
+// TUM without ground truth: each frame gets its own floor estimate, the accelerometer (specific force,
+// pointing up, in the optical frame) as the up hint.
+TEST(DatasetImport, TumWithoutGroundTruthUsesEachFramesFloor) {
+  const std::vector<TruthFrame> truth = makeSequence(3, 3, 23);
+  const std::string root = tempDir("tum_nogt");
+  const std::string src = root + "/rgbd_dataset_freiburg3_generated";
+  writeTum(src, truth, false);
+  {
+    std::ofstream acc(src + "/accelerometer.txt");
+    acc << "# accelerometer data\n# timestamp ax ay az\n";
+    for (std::size_t i = 0; i < truth.size(); ++i) {
+      const Eigen::Vector3d a = -9.81 * pad::gravityFromPitchRoll(truth[i].pose.pitch, truth[i].pose.roll);
+      acc << std::fixed << std::setprecision(6) << 1305031102.0 + i / 30.0 + 0.001 << " " << a.x() << " " << a.y()
+          << " " << a.z() << "\n";
+    }
+  }
+  pad::ImportOptions o;
+  o.format = pad::ImportFormat::kTum;
+  o.src = src;
+  o.out = root + "/out";
+  o.manual_intrinsics = true;
+  const pad::CameraIntrinsics k = smallK();
+  o.fx = k.fx;
+  o.fy = k.fy;
+  o.cx = k.cx;
+  o.cy = k.cy;
+  const pad::ImportReport r = pad::importDataset(o);
+  ASSERT_EQ(r.frames, 3u);
+  EXPECT_FALSE(r.scenes[0].estimated);
+  const Worst w = compare(o.out, truth, {0, 1, 2});
+  std::cout << "TUM without ground truth: worst pitch " << w.pitch / kDeg << " deg, roll " << w.roll / kDeg
+            << " deg, height " << w.height << " m\n";
+  // Single-frame estimates on depth in 1/5000 m: measured worst 0.16 deg pitch, 0.15 deg roll, 1.1 cm
+  // height (a low surface next to the floor); bounds as the single-frame sweep: 0.5 deg, 3 cm.
+  EXPECT_LT(w.pitch, 0.5 * kDeg);
+  EXPECT_LT(w.roll, 0.5 * kDeg);
+  EXPECT_LT(w.height, 0.03);
   fs::remove_all(root);
 }
 
