@@ -34,7 +34,7 @@ if(PADEPTH_WITH_ROS)
   generate_dynamic_reconfigure_options(cfg/DepthNodelet.cfg)
 endif()
 find_package(Eigen3 REQUIRED NO_MODULE)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
 find_package(Threads REQUIRED)
 
 # One catkin_package() for every layer set; its CATKIN_DEPENDS are the packages whose headers the
