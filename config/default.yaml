@@ -33,6 +33,12 @@ imu_max_gap: 0.5            # s; a longer gap restarts the filter
 # Output.
 output_resolution: input    # input (the camera's size and K) | model (the network's size, scaled K)
 publish_cpp_map: true       # advertise cpp_map (computed only while it has subscribers)
+colorized_min_m: 1.0        # m, depth/colorized: turbo's blue end
+colorized_max_m: 10.0       # m, depth/colorized: turbo's red end
+obstacle_min_height_m: 0.1  # m above the floor: depth/obstacles and scan keep points from here ...
+obstacle_max_height_m: 1.8  # m above the floor: ... to here (min >= max is a parameter error)
+scan_range_max_m: 10.0      # m, scan range_max; farther band points are no return (+inf)
+level_frame: ""             # frame of depth/obstacles and scan; "" = <image frame_id>_level
 
 # Plumbing.
 image_transport: raw        # transport of the input image (raw, compressed, ...)

@@ -4,11 +4,13 @@
 
   roslaunch pose_aware_depth depth.launch camera:=camera image:=color/image_raw imu:=/imu/data_raw
   roslaunch pose_aware_depth depth.launch pose_source:=tf points:=true
+  roslaunch pose_aware_depth depth.launch pose_source:=fixed color_points:=true
   roslaunch pose_aware_depth depth.launch external_manager:=true manager:=/camera/realsense2_camera_manager
 
   Topics (relative to the camera namespace): subscribes $(arg image) and its sibling camera_info,
-  $(arg imu) (pose_source imu); publishes depth/image, depth/camera_info, pose_prior, cpp_map and,
-  with points:=true, depth/points. See the README, "Nodes".
+  $(arg imu) (pose_source imu); publishes depth/image, depth/camera_info, depth/colorized, depth/rgb,
+  depth/obstacles, scan, pose_prior, cpp_map, the level frame on tf and, with points:=true,
+  depth/points, with color_points:=true depth/color_points. See the README, "Nodes".
 -->
 <launch>
   <arg name="camera" default="camera" doc="camera namespace; every topic below is relative to it"/>
@@ -24,6 +26,8 @@
   <arg name="manager" default="depth_manager" doc="nodelet manager name (relative to the camera namespace)"/>
   <arg name="num_worker_threads" default="4" doc="callback threads of our own manager"/>
   <arg name="points" default="false" doc="also run depth_image_proc/point_cloud_xyz on our depth"/>
+  <arg name="color_points" default="false"
+       doc="also run depth_image_proc/point_cloud_xyzrgb on depth/image + depth/rgb (depth/color_points)"/>
   <arg name="name" default="pose_aware_depth" doc="nodelet name"/>
   <arg name="respawn" default="false" doc="respawn the loader if the manager restarts"/>
 
@@ -50,6 +54,15 @@
       <remap from="camera_info" to="depth/camera_info"/>
       <remap from="image_rect" to="depth/image"/>
       <remap from="points" to="depth/points"/>
+    </node>
+
+    <!-- RGB-coloured cloud: depth/rgb has depth/image's header and size, so depth/camera_info serves both. -->
+    <node if="$(arg color_points)" pkg="nodelet" type="nodelet" name="$(arg name)_color_points" output="screen"
+          respawn="$(arg respawn)" args="load depth_image_proc/point_cloud_xyzrgb $(arg manager)">
+      <remap from="rgb/camera_info" to="depth/camera_info"/>
+      <remap from="rgb/image_rect_color" to="depth/rgb"/>
+      <remap from="depth_registered/image_rect" to="depth/image"/>
+      <remap from="depth_registered/points" to="depth/color_points"/>
     </node>
   </group>
 </launch>

@@ -50,6 +50,7 @@
     <arg name="pose_source" value="$(arg pose_source)"/>
     <arg name="config" value="$(arg config)"/>
     <arg name="output_resolution" value="input"/>
+    <arg name="color_points" value="$(arg rviz)"/>
   </include>
 
   <group ns="$(arg camera)">

@@ -1,6 +1,7 @@
 <!--
-  rviz with the camera image, our depth image, the CPP map and the point cloud
-  (config/pose_aware_depth.rviz). Start depth.launch with points:=true first.
+  rviz with the camera image, the colourised depth, the RGB-coloured point cloud seen from behind and
+  above the camera, the obstacle band and the virtual scan (config/pose_aware_depth.rviz). Start
+  depth.launch with color_points:=true first.
 
   roslaunch pose_aware_depth rviz.launch camera:=camera image:=color/image_raw fixed_frame:=odom
 -->
@@ -16,5 +17,9 @@
     <remap from="/camera/depth/image" to="/$(arg camera)/depth/image"/>
     <remap from="/camera/cpp_map" to="/$(arg camera)/cpp_map"/>
     <remap from="/camera/depth/points" to="/$(arg camera)/depth/points"/>
+    <remap from="/camera/depth/color_points" to="/$(arg camera)/depth/color_points"/>
+    <remap from="/camera/depth/colorized" to="/$(arg camera)/depth/colorized"/>
+    <remap from="/camera/depth/obstacles" to="/$(arg camera)/depth/obstacles"/>
+    <remap from="/camera/scan" to="/$(arg camera)/scan"/>
   </node>
 </launch>

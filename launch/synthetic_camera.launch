@@ -36,6 +36,7 @@
     <arg name="model" value="$(arg model)"/>
     <arg name="pose_source" value="$(arg pose_source)"/>
     <arg name="points" value="$(arg rviz)"/>
+    <arg name="color_points" value="$(arg rviz)"/>
     <arg name="num_threads" value="$(arg num_threads)"/>
   </include>
 

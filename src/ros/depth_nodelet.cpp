@@ -83,6 +83,8 @@ bool DepthNodelet::readParameters(FramePipelineConfig* c) {
     c->pose.validate();
     c->imu.validate();
     if (queue_size_ < 1 || imu_queue_size_ < 1) throw InputError("queue_size and imu_queue_size must be >= 1");
+    const std::string outputs_problem = outputs_.readParameters(pnh);
+    if (!outputs_problem.empty()) throw InputError(outputs_problem);
   } catch (const InputError& e) {
     init_error_ = std::string("parameter error: ") + e.what();
     return false;
@@ -156,13 +158,14 @@ void DepthNodelet::onInit() {
     pub_depth_ = it_->advertiseCamera("depth/image", 1, it_cb, it_cb, ros_cb, ros_cb);
     pub_prior_ = nh.advertise<PosePrior>("pose_prior", 5, ros_cb, ros_cb);
     if (publish_cpp_map_) pub_cpp_ = it_->advertise("cpp_map", 1, it_cb, it_cb);
+    if (pipeline_) outputs_.advertise(nh, *it_, it_cb, ros_cb);
   }
   if (pipeline_) worker_ = std::thread(&DepthNodelet::workerLoop, this);
 }
 
 bool DepthNodelet::anyOutputSubscribed() const {
   return pub_depth_.getNumSubscribers() > 0 || pub_prior_.getNumSubscribers() > 0 ||
-         (pub_cpp_ && pub_cpp_.getNumSubscribers() > 0);
+         (pub_cpp_ && pub_cpp_.getNumSubscribers() > 0) || outputs_.anySubscribed();
 }
 
 void DepthNodelet::connectCb() {
@@ -355,6 +358,7 @@ void DepthNodelet::processFrame(const Frame& f) {
     pub_prior_.publish(ros_conv::posePriorToMsg(r.prior, header));
   }
   if (want_cpp && !r.cpp_map.empty()) pub_cpp_.publish(ros_conv::depthToMsg(r.cpp_map, header));
+  outputs_.publish(f.image, in, r, header);
 
   const double total_ms = std::chrono::duration<double, std::milli>(SteadyClock::now() - t0).count();
   std::lock_guard<std::mutex> lock(stats_mutex_);
@@ -450,6 +454,7 @@ void DepthNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
     problems += kv.second;
   }
   stat.add("input_problems", problems);
+  outputs_.diagnose(stat, pipeline_ && pipeline_->usesPose());
 }
 
 }  // namespace pose_aware_depth

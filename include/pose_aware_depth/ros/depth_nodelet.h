@@ -25,6 +25,7 @@
 #include <sensor_msgs/Image.h>
 #include <sensor_msgs/Imu.h>
 
+#include "pose_aware_depth/ros/depth_outputs.h"
 #include "pose_aware_depth/ros/frame_pipeline.h"
 #include "pose_aware_depth/ros/latest_slot.h"
 
@@ -84,6 +85,7 @@ class DepthNodelet : public nodelet::Nodelet {
   image_transport::CameraPublisher pub_depth_;
   image_transport::Publisher pub_cpp_;
   ros::Publisher pub_prior_;
+  DepthOutputs outputs_;  // depth/colorized, depth/rgb, depth/obstacles, scan, the level frame
   std::atomic<bool> subscribed_{false};
   std::string subscribe_error_;  // set (under connect_mutex_) when the input transport cannot be loaded
 
