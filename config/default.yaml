@@ -34,7 +34,7 @@ imu_max_gap: 0.5            # s; a longer gap restarts the filter
 output_resolution: input    # input (the camera's size and K) | model (the network's size, scaled K)
 publish_cpp_map: true       # advertise cpp_map (computed only while it has subscribers)
 colorized_min_m: 1.0        # m, depth/colorized: turbo's blue end
-colorized_max_m: 10.0       # m, depth/colorized: turbo's red end
+colorized_max_m: 6.0        # m, depth/colorized: turbo's red end (indoor rooms; up to 10 for the model range)
 obstacle_min_height_m: 0.1  # m above the floor: depth/obstacles and scan keep points from here ...
 obstacle_max_height_m: 1.8  # m above the floor: ... to here (min >= max is a parameter error)
 scan_range_max_m: 10.0      # m, scan range_max; farther band points are no return (+inf)

@@ -19,8 +19,11 @@ wait_s="$2"
 shift 2
 # shellcheck source=scripts/build_paths.sh
 source "$(dirname "${BASH_SOURCE[0]}")/build_paths.sh"
+# setup.bash reads unset variables: source it without -u.
+set +u
 # shellcheck disable=SC1091
 source "$DEVEL_DIR/setup.bash"
+set -u
 port="${PADEPTH_ROS_PORT:-11411}"
 export ROS_MASTER_URI="http://localhost:$port" ROS_HOSTNAME=localhost
 raw="$(mktemp --suffix=.png)"

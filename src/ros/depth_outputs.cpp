@@ -43,7 +43,7 @@ DepthOutputs::~DepthOutputs() = default;
 std::string DepthOutputs::readParameters(ros::NodeHandle& pnh) {
   DepthOutputsConfig& c = config_;
   pnh.param("colorized_min_m", c.colorized_min_m, 1.0);
-  pnh.param("colorized_max_m", c.colorized_max_m, 10.0);
+  pnh.param("colorized_max_m", c.colorized_max_m, 6.0);
   pnh.param("obstacle_min_height_m", c.band.min_height_m, 0.1);
   pnh.param("obstacle_max_height_m", c.band.max_height_m, 1.8);
   pnh.param("scan_range_max_m", c.band.range_max_m, 10.0);
@@ -115,19 +115,20 @@ void DepthOutputs::publish(const sensor_msgs::ImageConstPtr& image, const FrameI
   const PosePriorInfo& p = r.prior;
   if (!std::isfinite(p.pitch) || !std::isfinite(p.roll) || !std::isfinite(p.height)) return;  // no pose
   const CameraPose pose{p.pitch, p.roll, p.height};
-  const std::string level = levelFrameFor(header.frame_id);
+  const std::string optical = ros_conv::tfFrameId(header.frame_id);  // tf2 rejects a leading '/'
+  const std::string level = levelFrameFor(optical);
 
   // optical -> level: rotation only (the level frame sits at the camera centre).
   const Eigen::Quaterniond q_cam_level(levelFromCameraRotation(pose).transpose());
   geometry_msgs::TransformStamped t;
   t.header.stamp = header.stamp;
-  t.header.frame_id = header.frame_id;
+  t.header.frame_id = optical;
   t.child_frame_id = level;
   t.transform.rotation.x = q_cam_level.x();
   t.transform.rotation.y = q_cam_level.y();
   t.transform.rotation.z = q_cam_level.z();
   t.transform.rotation.w = q_cam_level.w();
-  if (!header.frame_id.empty()) tf_broadcaster_->sendTransform(t);
+  if (!optical.empty()) tf_broadcaster_->sendTransform(t);
 
   const bool want_cloud = pub_obstacles_.getNumSubscribers() > 0;
   const bool want_scan = pub_scan_.getNumSubscribers() > 0;

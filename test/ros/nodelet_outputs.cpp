@@ -193,7 +193,8 @@ TEST(NodeletOutputs, ColorizedRgbCloudObstaclesScanAndLevelFrame) {
     EXPECT_FLOAT_EQ(sc->angle_increment, vs.angle_increment);
     EXPECT_FLOAT_EQ(sc->range_max, 10.0f);
     EXPECT_EQ(sc->ranges, vs.ranges);
-    EXPECT_EQ(sc->ranges.size(), 80u);
+    // floor(field of view * fx) = floor(2 atan(40 / 72) * 72) = 73 bins.
+    EXPECT_EQ(sc->ranges.size(), 73u);
 
     // The level frame on tf at the stamp, from the prior alone (no tf was published by anyone else).
     geometry_msgs::TransformStamped t_cl;

@@ -34,7 +34,7 @@ namespace pose_aware_depth {
 
 struct DepthOutputsConfig {
   double colorized_min_m = 1.0;   ///< m, turbo's blue end
-  double colorized_max_m = 10.0;  ///< m, turbo's red end
+  double colorized_max_m = 6.0;   ///< m, turbo's red end (indoor rooms)
   ObstacleBandParams band;        ///< obstacle_min_height_m, obstacle_max_height_m, scan_range_max_m
   std::string level_frame;        ///< empty: "<image frame_id>_level"
 };
