@@ -37,8 +37,8 @@ Eigen::Vector3d freePosition(const pad::Scene& s, double height, std::uint64_t s
 }  // namespace
 
 // Measured (6 views, 160x120, rooms of seed 18, camera 1.3 m up, pitch 90 and 80 deg, roll 3 deg):
-// per-view median relative range error 0.18-0.53, pooled median 0.31 (p90 0.58), median absolute error
-// printed beside it; every bin with a ground-truth return has a predicted one. The scan keeps the
+// per-view median relative range error 0.18-0.53, pooled median 0.31 (p90 0.58), pooled median absolute
+// error 0.88 m (p90 2.7 m); every bin with a ground-truth return has a predicted one. The scan keeps the
 // nearest point per bearing, so it inherits the depth's underestimates, and the model cannot predict
 // below 1 m. Bounds: pooled median relative error < 0.45, returns in >= 90 % of the truth's bins.
 TEST(ObstacleScanModel, ShippedModelScanErrorIsReported) {
