@@ -51,6 +51,22 @@ void ObstacleBand::rebuildCaches(const CameraIntrinsics& k) {
   // least one column (columns are densest in angle at the image edges). About one bin per column.
   bins_ = params_.scan_bins > 0 ? params_.scan_bins
                                 : std::max(1, static_cast<int>(std::floor((angle_hi_ - angle_lo_) * k.fx)));
+  const double w = (angle_hi_ - angle_lo_) / bins_;
+  edge_t_.resize(static_cast<std::size_t>(bins_) + 1);
+  for (int i = 0; i <= bins_; ++i) edge_t_[i] = static_cast<float>(std::tan(angle_lo_ + i * w));
+  t_lo_ = edge_t_.front();
+  t_hi_ = edge_t_.back();
+  // Cells 8x finer than the mean bin in t. A bin is never narrower in t than w (d tan / d a >= 1), so
+  // for usual fields of view a guess is off by one bin at most; the loops in compute() fix any guess.
+  const int cells = 8 * bins_;
+  t_cells_per_unit_ = static_cast<float>(cells / (static_cast<double>(t_hi_) - t_lo_));
+  t_table_.resize(static_cast<std::size_t>(cells) + 1);
+  int b = 0;
+  for (int j = 0; j <= cells; ++j) {
+    const float t = t_lo_ + static_cast<float>(j) / t_cells_per_unit_;
+    while (b + 1 < bins_ && t >= edge_t_[b + 1]) ++b;
+    t_table_[j] = b;
+  }
 }
 
 void ObstacleBand::compute(const cv::Mat& depth, const CameraIntrinsics& k, const CameraPose& pose,
@@ -88,8 +104,9 @@ void ObstacleBand::compute(const cv::Mat& depth, const CameraIntrinsics& k, cons
   const float hi = static_cast<float>(params_.max_height_m - pose.height);
   const float r2_min = static_cast<float>(params_.range_min_m * params_.range_min_m);
   const float r2_max = static_cast<float>(params_.range_max_m * params_.range_max_m);
-  const float a_lo = static_cast<float>(angle_lo_);
-  const float bins_per_rad = static_cast<float>(bins_ / (angle_hi_ - angle_lo_));
+  const float* edges = edge_t_.data();
+  const int* table = t_table_.data();
+  const int last_cell = static_cast<int>(t_table_.size()) - 1;
   float* ranges = scan ? scan->ranges.data() : nullptr;
 
   for (int v = 0; v < k.height; ++v) {
@@ -109,9 +126,12 @@ void ObstacleBand::compute(const cv::Mat& depth, const CameraIntrinsics& k, cons
       if (!ranges) continue;
       const float r2 = qx * qx + qy * qy;
       if (r2 < r2_min || r2 > r2_max) continue;
-      const float bin = (std::atan2(qy, qx) - a_lo) * bins_per_rad;
-      if (!(bin >= 0.0f && bin < static_cast<float>(bins_))) continue;
-      const int i = static_cast<int>(bin);
+      if (!(qx > 0.0f)) continue;  // behind the camera's forward half plane: outside the field of view
+      const float t = qy / qx;      // tan(bearing)
+      if (!(t >= t_lo_ && t < t_hi_)) continue;
+      int i = table[std::min(last_cell, static_cast<int>((t - t_lo_) * t_cells_per_unit_))];
+      while (i + 1 < bins_ && t >= edges[i + 1]) ++i;
+      while (i > 0 && t < edges[i]) --i;
       const float r = std::sqrt(r2);
       if (r < ranges[i]) ranges[i] = r;
     }

@@ -89,6 +89,11 @@ class ObstacleBand {
   std::vector<float> row_y_;  // (v - cy) / fy per row
   double angle_lo_ = 0.0, angle_hi_ = 0.0;  // rad, the field of view's edges
   int bins_ = 0;
+  // Binning without atan2: bearings inside the field of view (|bearing| < pi/2) are monotonic in
+  // t = q_y / q_x, so bin edges are compared as tangents; a table over t gives the first guess.
+  std::vector<float> edge_t_;    // tan(edge k), k = 0..bins
+  std::vector<int> t_table_;     // bin of the t at the start of each cell
+  float t_lo_ = 0.0f, t_hi_ = 0.0f, t_cells_per_unit_ = 0.0f;
 };
 
 }  // namespace pose_aware_depth
