@@ -36,6 +36,12 @@ publish_cpp_map: true       # advertise cpp_map (computed only while it has subs
 max_output_rate: 0.0        # Hz (wall time) the worker may start frames at; 0 = unlimited
 # Changeable while running (dynamic_reconfigure, cfg/DepthNodelet.cfg): fixed_pitch_deg, fixed_roll_deg,
 # fixed_height_m, on_stale_pose, max_pose_age, max_output_rate.
+colorized_min_m: 1.0        # m, depth/colorized: turbo's blue end
+colorized_max_m: 6.0        # m, depth/colorized: turbo's red end (indoor rooms; up to 10 for the model range)
+obstacle_min_height_m: 0.1  # m above the floor: depth/obstacles and scan keep points from here ...
+obstacle_max_height_m: 1.8  # m above the floor: ... to here (min >= max is a parameter error)
+scan_range_max_m: 10.0      # m, scan range_max; farther band points are no return (+inf)
+level_frame: ""             # frame of depth/obstacles and scan; "" = <image frame_id>_level
 
 # Plumbing.
 image_transport: raw        # raw | compressed (<image>/compressed, decoded here) | another plugin
