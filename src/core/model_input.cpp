@@ -1,5 +1,6 @@
 #include "pose_aware_depth/core/model_input.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -80,6 +81,13 @@ void checkSpec(const ModelInputSpec& spec) {
     s << "model input size " << spec.width << "x" << spec.height << " must be positive";
     throw InputError(s.str());
   }
+  if (spec.size_multiple < 0 || (spec.size_multiple > 0 && (spec.width % spec.size_multiple != 0 ||
+                                                            spec.height % spec.size_multiple != 0))) {
+    std::ostringstream s;
+    s << "model input size " << spec.width << "x" << spec.height << " does not divide by the size multiple "
+      << spec.size_multiple;
+    throw InputError(s.str());
+  }
 }
 }  // namespace
 
@@ -88,9 +96,28 @@ ModelGeometry modelGeometry(const CameraIntrinsics& source, const ModelInputSpec
   source.validate("source camera intrinsics");
   ModelGeometry g;
   g.source = source;
-  g.crop = centreCropToAspect(source.width, source.height, spec.width, spec.height);
-  g.model = source.cropped(g.crop).resized(spec.width, spec.height);
+  g.width = spec.width;
+  g.height = spec.height;
+  if (spec.size_multiple > 0) {
+    const int m = spec.size_multiple;
+    const double s = std::min(static_cast<double>(spec.width) / source.width,
+                              static_cast<double>(spec.height) / source.height);
+    g.width = std::max(m, static_cast<int>(std::floor(source.width * s / m + 1e-9)) * m);
+    g.height = std::max(m, static_cast<int>(std::floor(source.height * s / m + 1e-9)) * m);
+  }
+  g.crop = centreCropToAspect(source.width, source.height, g.width, g.height);
+  g.model = source.cropped(g.crop).resized(g.width, g.height);
   return g;
+}
+
+void ModelInputSpec::setMeanStd(const double mean[3], const double sd[3]) {
+  for (int c = 0; c < 3; ++c) {
+    if (!(std::isfinite(mean[c]) && std::isfinite(sd[c]) && sd[c] > 0)) {
+      throw InputError("model input: mean must be finite and std positive for each of r, g, b");
+    }
+    rgb_scale[c] = static_cast<float>(1.0 / (255.0 * sd[c]));
+    rgb_offset[c] = static_cast<float>(-mean[c] / sd[c]);
+  }
 }
 
 struct ModelInputBuilder::EncoderCache {
@@ -112,7 +139,8 @@ std::size_t ModelInputBuilder::floatCount() const {
 bool ModelInputBuilder::build(const cv::Mat& rgb, const CameraIntrinsics& source,
                               const CameraPose* pose, float* dst) {
   geometry_ = modelGeometry(source, spec_);
-  const std::size_t plane = static_cast<std::size_t>(spec_.width) * spec_.height;
+  const std::size_t plane = static_cast<std::size_t>(geometry_.width) * geometry_.height;
+  const int mw = geometry_.width, mh = geometry_.height;
   float* out = dst;
   if (encodingUsesRgb(spec_.encoding)) {
     if (rgb.empty() || rgb.type() != CV_8UC3 || rgb.cols != source.width || rgb.rows != source.height) {
@@ -127,32 +155,33 @@ bool ModelInputBuilder::build(const cv::Mat& rgb, const CameraIntrinsics& source
     }
     const cv::Mat cropped = rgb(cv::Rect(geometry_.crop.x, geometry_.crop.y, geometry_.crop.width,
                                          geometry_.crop.height));
-    const bool shrinking = spec_.width < cropped.cols || spec_.height < cropped.rows;
-    const int factor = integerShrinkFactor(cropped.size(), cv::Size(spec_.width, spec_.height));
+    const bool shrinking = mw < cropped.cols || mh < cropped.rows;
+    const int factor = integerShrinkFactor(cropped.size(), cv::Size(mw, mh));
     // `scaled` may view the caller's image; resized_ never does, so a later resize into resized_
     // cannot write into a caller's buffer.
     cv::Mat scaled = cropped;
-    if (cropped.cols != spec_.width || cropped.rows != spec_.height) {
+    if (cropped.cols != mw || cropped.rows != mh) {
       if (factor > 0) {
         boxShrink(cropped, factor, resized_);
       } else {
         // INTER_AREA anti-aliases when shrinking; both are pixel-centre aligned (CONVENTIONS.md).
-        cv::resize(cropped, resized_, cv::Size(spec_.width, spec_.height), 0, 0,
+        cv::resize(cropped, resized_, cv::Size(mw, mh), 0, 0,
                    shrinking ? cv::INTER_AREA : cv::INTER_LINEAR);
       }
       scaled = resized_;
     }
-    constexpr float kScale = 2.0f / 255.0f;
+    const float sr = spec_.rgb_scale[0], sg = spec_.rgb_scale[1], sb = spec_.rgb_scale[2];
+    const float orr = spec_.rgb_offset[0], og = spec_.rgb_offset[1], ob = spec_.rgb_offset[2];
     float* r = out;
     float* g = out + plane;
     float* b = out + 2 * plane;
-    for (int v = 0; v < spec_.height; ++v) {
+    for (int v = 0; v < mh; ++v) {
       const unsigned char* p = scaled.ptr<unsigned char>(v);
-      const std::size_t row = static_cast<std::size_t>(v) * spec_.width;
-      for (int u = 0; u < spec_.width; ++u) {
-        r[row + u] = p[3 * u] * kScale - 1.0f;
-        g[row + u] = p[3 * u + 1] * kScale - 1.0f;
-        b[row + u] = p[3 * u + 2] * kScale - 1.0f;
+      const std::size_t row = static_cast<std::size_t>(v) * mw;
+      for (int u = 0; u < mw; ++u) {
+        r[row + u] = p[3 * u] * sr + orr;
+        g[row + u] = p[3 * u + 1] * sg + og;
+        b[row + u] = p[3 * u + 2] * sb + ob;
       }
     }
     out += 3 * plane;

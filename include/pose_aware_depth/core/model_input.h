@@ -4,7 +4,8 @@
 //
 // Steps (CONVENTIONS.md, "Frames and units"): centre-crop the image to the model's aspect ratio
 // (principal point shifted by the crop offset), resize to the model size with pixel-centre-aligned
-// intrinsics scaling, RGB to [-1, 1] as (x / 255) * 2 - 1, then the pose channels of the encoding from
+// intrinsics scaling, RGB to [-1, 1] as (x / 255) * 2 - 1 (or ImageNet-style (x / 255 - mean) / std per
+// channel, rgb_scale / rgb_offset below), then the pose channels of the encoding from
 // the core CPP encoder for the cropped and scaled intrinsics. Layout C x H x W, channels as
 // channelLayout(encoding).
 #include <memory>
@@ -24,6 +25,17 @@ struct ModelInputSpec {
   PoseEncoding encoding = PoseEncoding::kNone;
   double ceiling_m = 3.0;   ///< CPP ceiling C, m
   double clip_tau_m = 20.0; ///< CPP-Clip tau, m
+  /// Colour channel value = byte * rgb_scale[c] + rgb_offset[c] (r, g, b). Default: [-1, 1].
+  /// Mean / std normalisation: scale = 1 / (255 std), offset = -mean / std (rgbNormalisation()).
+  float rgb_scale[3] = {2.0f / 255.0f, 2.0f / 255.0f, 2.0f / 255.0f};
+  float rgb_offset[3] = {-1.0f, -1.0f, -1.0f};
+  /// 0: the model takes exactly width x height. M > 0: the model takes any size whose sides divide by
+  /// M; width x height is then the largest input, and each source image gets the size that keeps its
+  /// aspect ratio: s = min(width / W_src, height / H_src), sides floor(W_src s / M) M and
+  /// floor(H_src s / M) M (at least M), the source centre-cropped to exactly that aspect.
+  int size_multiple = 0;
+  /// Sets rgb_scale / rgb_offset for (x / 255 - mean) / std.
+  void setMeanStd(const double mean[3], const double sd[3]);
 };
 
 /// Where a source image lands in the model input.
@@ -31,6 +43,8 @@ struct ModelGeometry {
   PixelRect crop;                      ///< the centre crop, in source pixels
   CameraIntrinsics source;             ///< intrinsics of the source image
   CameraIntrinsics model;              ///< intrinsics of the model-size image (cropped, then scaled)
+  int width = 0;                       ///< model input size for this source, pixels (= model.width)
+  int height = 0;
 };
 
 /// Crop rectangle and intrinsics for a source camera; throws InputError for invalid intrinsics.
@@ -44,7 +58,7 @@ class ModelInputBuilder {
   explicit ModelInputBuilder(const ModelInputSpec& spec);
   ~ModelInputBuilder();
   const ModelInputSpec& spec() const { return spec_; }
-  /// Floats per sample: channels * height * width.
+  /// Floats per sample: channels * height * width (of the spec: the largest size with a multiple).
   std::size_t floatCount() const;
 
   /// rgb: CV_8UC3 in R, G, B channel order, of source.width x source.height (InputError otherwise);
