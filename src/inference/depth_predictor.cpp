@@ -75,16 +75,37 @@ const ModelContract& DepthPredictor::contract() const { return impl_->contract; 
 const std::string& DepthPredictor::path() const { return impl_->path; }
 double DepthPredictor::ceiling() const { return impl_->builder->spec().ceiling_m; }
 
-void DepthPredictor::forwardNormalised(const float* input, int count, float* output) {
+void DepthPredictor::forwardNormalised(const float* input, int count, float* output, int width, int height) {
   const ModelContract& c = impl_->contract;
+  if (width <= 0 || height <= 0) {
+    width = c.input_width;
+    height = c.input_height;
+  }
   torch::NoGradGuard no_grad;
   // from_blob does not copy; the caller's buffer outlives the forward.
   torch::Tensor x = torch::from_blob(const_cast<float*>(input),
-                                     {count, c.input_channels, c.input_height, c.input_width},
-                                     torch::kFloat32);
+                                     {count, c.input_channels, height, width}, torch::kFloat32);
   torch::Tensor y = impl_->module.forward({x}).toTensor().contiguous();
-  std::memcpy(output, y.data_ptr<float>(), sizeof(float) * static_cast<size_t>(count) * c.input_height *
-                                               c.input_width);
+  if (y.dim() != 4 || y.size(0) != count || y.size(1) != 1 || y.size(2) != height || y.size(3) != width) {
+    std::ostringstream o;
+    o << "model '" << impl_->path << "' returns shape " << y.sizes() << " for a " << count << "x"
+      << c.input_channels << "x" << height << "x" << width << " input; depth models must return "
+      << count << "x1x" << height << "x" << width;
+    throw ModelLoadError(o.str());
+  }
+  std::memcpy(output, y.data_ptr<float>(), sizeof(float) * static_cast<size_t>(count) * height * width);
+}
+
+void DepthPredictor::applyAlignment(DepthPrediction* p, const DepthAlignment& a) const {
+  const ModelContract& c = impl_->contract;
+  p->alignment = a;
+  p->model_depth = applyDepthAlignment(p->model_raw, c.output_kind, a, c.depth_min_m, c.depth_max_m,
+                                       &p->invalid_output_pixels);
+  if (p->resolution == OutputResolution::kModel) {
+    p->depth = p->model_depth;
+  } else {
+    p->depth = depthToSource(p->model_depth, p->geometry);
+  }
 }
 
 DepthPrediction DepthPredictor::predict(const cv::Mat& rgb, const CameraIntrinsics& intrinsics,
@@ -95,23 +116,21 @@ DepthPrediction DepthPredictor::predict(const cv::Mat& rgb, const CameraIntrinsi
   out.pose_outside_room =
       impl_->builder->build(rgb, intrinsics, c.usesPose() ? pose : nullptr, impl_->input.data());
   const ModelGeometry& geo = impl_->builder->geometry();
+  out.geometry = geo;
+  out.resolution = resolution;
+  out.output_kind = c.output_kind;
   out.model_intrinsics = geo.model;
-  out.model_depth.create(c.input_height, c.input_width, CV_32FC1);
-  forwardNormalised(impl_->input.data(), 1, out.model_depth.ptr<float>());
-  float* d = out.model_depth.ptr<float>();
-  c.denormalise(d, static_cast<std::size_t>(c.input_width) * c.input_height, d);
+  out.model_raw.create(geo.height, geo.width, CV_32FC1);
+  forwardNormalised(impl_->input.data(), 1, out.model_raw.ptr<float>(), geo.width, geo.height);
+  float* d = out.model_raw.ptr<float>();
+  c.rawOutput(d, static_cast<std::size_t>(geo.width) * geo.height, d);
   if (c.usesPose()) {
-    const size_t plane = static_cast<size_t>(c.input_width) * c.input_height;
+    const size_t plane = static_cast<size_t>(geo.width) * geo.height;
     const size_t offset = c.usesRgb() ? 3 * plane : 0;
-    out.pose_map = cv::Mat(c.input_height, c.input_width, CV_32FC1, impl_->input.data() + offset).clone();
+    out.pose_map = cv::Mat(geo.height, geo.width, CV_32FC1, impl_->input.data() + offset).clone();
   }
-  if (resolution == OutputResolution::kModel) {
-    out.depth = out.model_depth;
-    out.intrinsics = geo.model;
-  } else {
-    out.depth = depthToSource(out.model_depth, geo);
-    out.intrinsics = intrinsics;
-  }
+  out.intrinsics = resolution == OutputResolution::kModel ? geo.model : intrinsics;
+  applyAlignment(&out, identityAlignment());
   return out;
 }
 

@@ -1,5 +1,6 @@
 #include "pose_aware_depth/inference/model_contract.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -57,7 +58,42 @@ ModelContract ModelContract::fromJson(const std::string& text, const std::string
                      std::to_string(c.input_channels) + " channels");
   }
 
+  if (in.contains("mean") || in.contains("std")) {
+    if (!in.contains("mean") || !in.contains("std")) fail(source, "needs both input.mean and input.std (or neither)");
+    const std::vector<double> mean = getField<std::vector<double>>(in, "mean", "input.", source);
+    const std::vector<double> sd = getField<std::vector<double>>(in, "std", "input.", source);
+    if (mean.size() != 3 || sd.size() != 3) {
+      fail(source, "input.mean and input.std need 3 values each (r, g, b), got " + std::to_string(mean.size()) +
+                       " and " + std::to_string(sd.size()));
+    }
+    for (int i = 0; i < 3; ++i) {
+      if (!std::isfinite(mean[i]) || !(std::isfinite(sd[i]) && sd[i] > 0)) {
+        fail(source, "input.mean must be finite and input.std positive");
+      }
+      c.mean[i] = mean[i];
+      c.stddev[i] = sd[i];
+    }
+    c.mean_std = true;
+  }
+  if (in.contains("size_multiple") && !in["size_multiple"].is_null()) {
+    c.size_multiple = getField<int>(in, "size_multiple", "input.", source);
+    if (c.size_multiple < 1) fail(source, "input.size_multiple must be a positive integer (14, 32, ...)");
+    if (c.input_width % c.size_multiple != 0 || c.input_height % c.size_multiple != 0) {
+      fail(source, "input size " + std::to_string(c.input_width) + "x" + std::to_string(c.input_height) +
+                       " does not divide by input.size_multiple " + std::to_string(c.size_multiple) +
+                       "; give a size whose sides are multiples of it");
+    }
+  }
+
   if (c.kind == ModelKind::kDepth) {
+    if (d.contains("output") && d["output"].is_object() && d["output"].contains("kind")) {
+      const std::string ok = getField<std::string>(d["output"], "kind", "output.", source);
+      try {
+        c.output_kind = parseDepthOutputKind(ok);
+      } catch (const InputError& e) {
+        fail(source, std::string("field 'output.kind': ") + e.what());
+      }
+    }
     c.pose_encoding = parsePoseEncoding(getField<std::string>(d, "pose_encoding", "", source));
     if (channelsForEncoding(c.pose_encoding) != c.input_channels) {
       fail(source, "says " + std::to_string(c.input_channels) + " input channels but pose encoding '" +
@@ -79,6 +115,11 @@ ModelContract ModelContract::fromJson(const std::string& text, const std::string
     if (!(c.depth_min_m > 0 && c.depth_max_m > c.depth_min_m && std::isfinite(c.depth_max_m))) {
       fail(source, "depth range must satisfy 0 < min_m < max_m");
     }
+    if (c.isRelative() && c.pose_encoding != PoseEncoding::kNone) {
+      fail(source, std::string("output.kind '") + depthOutputKindName(c.output_kind) +
+                       "' needs an RGB-only model (pose encoding 'none'), not '" +
+                       poseEncodingName(c.pose_encoding) + "'");
+    }
   } else if (c.input_channels != 3) {
     fail(source, "pose model must take 3 (RGB) channels, says " + std::to_string(c.input_channels));
   }
@@ -91,8 +132,18 @@ void ModelContract::denormalise(const float* normalised, std::size_t count, floa
   for (std::size_t i = 0; i < count; ++i) metres[i] = (normalised[i] * 0.5f + 0.5f) * range + lo;
 }
 
+void ModelContract::rawOutput(const float* network, std::size_t count, float* out) const {
+  if (output_kind == DepthOutputKind::kMetricDepth) {
+    denormalise(network, count, out);
+  } else if (out != network) {
+    std::copy(network, network + count, out);
+  }
+}
+
 ModelInputSpec ModelContract::inputSpec() const {
   ModelInputSpec s;
+  if (mean_std) s.setMeanStd(mean, stddev);
+  s.size_multiple = size_multiple;
   s.width = input_width;
   s.height = input_height;
   s.encoding = pose_encoding;
@@ -110,6 +161,12 @@ std::string ModelContract::toJson() const {
   d["input"]["width"] = input_width;
   d["input"]["height"] = input_height;
   d["input"]["channels"] = input_channels;
+  if (mean_std) {
+    d["input"]["mean"] = {mean[0], mean[1], mean[2]};
+    d["input"]["std"] = {stddev[0], stddev[1], stddev[2]};
+    d["input"].erase("rgb_range");
+  }
+  if (size_multiple > 0) d["input"]["size_multiple"] = size_multiple;
   if (kind == ModelKind::kDepth) {
     d["input"]["layout"] = channelLayout(pose_encoding);
     d["pose_encoding"] = poseEncodingName(pose_encoding);
@@ -117,6 +174,8 @@ std::string ModelContract::toJson() const {
     d["clip_tau_m"] = clip_tau_m;
     d["depth"]["min_m"] = depth_min_m;
     d["depth"]["max_m"] = depth_max_m;
+    if (!d.contains("output") || !d["output"].is_object()) d["output"] = nlohmann::json::object();
+    d["output"]["kind"] = depthOutputKindName(output_kind);
   } else {
     d["input"]["layout"] = {"r", "g", "b"};
   }

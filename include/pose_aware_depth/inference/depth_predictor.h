@@ -13,7 +13,9 @@
 
 #include "pose_aware_depth/core/camera_model.h"
 #include "pose_aware_depth/core/camera_pose.h"
+#include "pose_aware_depth/core/depth_output.h"
 #include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/model_input.h"
 #include "pose_aware_depth/inference/model_contract.h"
 
 namespace pose_aware_depth {
@@ -37,7 +39,18 @@ enum class OutputResolution {
 struct DepthPrediction {
   cv::Mat depth;                ///< CV_32FC1, metres, NaN invalid
   CameraIntrinsics intrinsics;  ///< of `depth`
-  cv::Mat model_depth;          ///< CV_32FC1 at the model's size, metres
+  cv::Mat model_depth;          ///< CV_32FC1 at the model's size, metres (relative kinds: unaligned, see below)
+  /// The network's output at the model's size in the contract's output kind: metres for metric
+  /// models, relative depth or inverse depth otherwise (what floor_alignment.h fits).
+  cv::Mat model_raw;
+  DepthOutputKind output_kind = DepthOutputKind::kMetricDepth;
+  /// model_depth / depth come from model_raw with this alignment: identity from predict() (for a
+  /// relative model a useless scale; align with DepthPredictor::applyAlignment).
+  DepthAlignment alignment;
+  /// Pixels of model_raw that gave no depth (non-finite, or non-positive for relative kinds).
+  std::size_t invalid_output_pixels = 0;
+  ModelGeometry geometry;       ///< where the input image landed in the model input
+  OutputResolution resolution = OutputResolution::kInput;
   CameraIntrinsics model_intrinsics;
   cv::Mat pose_map;             ///< the first pose channel the model saw (model size); empty if none
   bool pose_used = false;       ///< false for RGB-only models
@@ -72,9 +85,14 @@ class DepthPredictor {
   DepthPrediction predict(const cv::Mat& rgb, const CameraIntrinsics& intrinsics, const CameraPose* pose,
                           OutputResolution resolution = OutputResolution::kInput);
 
+  /// Recomputes model_depth and depth of a prediction from its model_raw with another alignment
+  /// (floor_alignment.h, or an oracle one), clamped to the contract's depth range for relative kinds.
+  void applyAlignment(DepthPrediction* prediction, const DepthAlignment& alignment) const;
+
   /// Runs the network on prepared inputs (count samples of contract channels x H x W floats, as
-  /// ModelInputBuilder writes them) and returns normalised outputs count x H x W. For batched eval.
-  void forwardNormalised(const float* input, int count, float* output);
+  /// ModelInputBuilder writes them) and returns raw outputs count x H x W. For batched eval.
+  /// width, height: the input size (0: the contract's; models with a size multiple take others).
+  void forwardNormalised(const float* input, int count, float* output, int width = 0, int height = 0);
 
  private:
   struct Impl;

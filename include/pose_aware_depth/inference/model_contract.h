@@ -7,12 +7,24 @@
 // channels of `pose_encoding`; output N x 1 x H x W normalised depth in [-1, 1] (tanh), metres via
 // CONVENTIONS.md's y = (y' / 2 + 0.5) * 9 + 1 over [depth_min_m, depth_max_m].
 // Pose models: input N x 3 x H x W RGB in [-1, 1]; output N x 3 = (pitch rad, roll rad, height m).
+//
+// Other depth networks (MiDaS, DPT, Depth Anything, ...) are described by optional fields
+// (scripts/wrap_model.py writes them):
+//   output.kind         metric_depth (the default when absent) | relative_depth | relative_inverse_depth
+//                       (depth_output.h); relative outputs are used raw (no tanh range), clamped to and
+//                       scored on depth.min_m..max_m after alignment; relative models must be RGB-only.
+//   input.mean, input.std   3 values each: input = (rgb / 255 - mean) / std per channel, replacing
+//                       input.rgb_range ([-1, 1]).
+//   input.size_multiple M   the network takes any size whose sides divide by M (14 for ViT patches, 32
+//                       for 5-level encoders); input.width x height (both divisible by M) is then the
+//                       largest input, each image gets the size keeping its aspect (model_input.h).
 #include <cstddef>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "pose_aware_depth/core/depth_output.h"
 #include "pose_aware_depth/core/model_input.h"
 #include "pose_aware_depth/core/pose_encoding.h"
 
@@ -34,6 +46,11 @@ struct ModelContract {
   double clip_tau_m = 20.0;       ///< CPP-Clip tau, m
   double depth_min_m = 1.0;       ///< range of the normalised output
   double depth_max_m = 10.0;
+  DepthOutputKind output_kind = DepthOutputKind::kMetricDepth;  ///< depth models only
+  bool mean_std = false;          ///< input.mean / input.std given (else RGB in [-1, 1])
+  double mean[3] = {0.0, 0.0, 0.0};
+  double stddev[3] = {1.0, 1.0, 1.0};  ///< input.std
+  int size_multiple = 0;          ///< 0: exactly input_width x input_height
   /// The whole JSON document as read (architecture details, training record, validation metrics,
   /// project version...). Fields above are parsed from it; unknown keys are kept for round trips.
   nlohmann::json document;
@@ -50,6 +67,10 @@ struct ModelContract {
   /// y = (y' / 2 + 0.5) * (depth_max_m - depth_min_m) + depth_min_m (CONVENTIONS.md with the
   /// contract's range). The one copy of this formula for the predictor and the tools.
   void denormalise(const float* normalised, std::size_t count, float* metres) const;
+  /// Raw network output (count floats) to the map the output kind describes: metres for metric models
+  /// (denormalise), unchanged for relative models (alignment comes later, depth_output.h).
+  void rawOutput(const float* network, std::size_t count, float* out) const;
+  bool isRelative() const { return pose_aware_depth::isRelative(output_kind); }
   /// The preprocessing this depth model needs (size, encoding, C, tau) for ModelInputBuilder.
   ModelInputSpec inputSpec() const;
   bool usesRgb() const { return encodingUsesRgb(pose_encoding); }
