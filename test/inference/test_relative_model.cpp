@@ -1,0 +1,241 @@
+// Model output kinds end to end: contracts with output.kind, mean/std normalisation and a size
+// multiple (their bad-input errors), scripts/wrap_model.py, and a stand-in relative model built here
+// from the shipped RGB-only model: it outputs a * (1 / depth) + b (random a > 0 and b per run),
+// normalised per frame to [0, 1] like MiDaS, takes ImageNet-normalised input, and is wrapped as
+// relative_inverse_depth. On a generated uniform test set, `padepth eval --align floor` brings it
+// within 15 % of the metric model's AbsRel; without alignment it is useless.
+#include <cmath>
+#include <iostream>
+#include <random>
+#include <sstream>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "eval_test_support.h"
+#include "pose_aware_depth/core/dataset_io.h"
+#include "pose_aware_depth/inference/dataset_evaluation.h"
+#include "pose_aware_depth/inference/depth_predictor.h"
+
+namespace pose_aware_depth {
+namespace {
+
+using eval_test::quote;
+using eval_test::readJson;
+using eval_test::runCommand;
+using eval_test::runPadepth;
+using eval_test::scratch;
+using nlohmann::json;
+
+const std::string kSource = PADEPTH_SOURCE_DIR;
+const std::string kWrap = "/usr/bin/python3 " + quote(kSource + "/scripts/wrap_model.py");
+
+struct RelativeFixture {
+  double a = 0, b = 0;
+  std::string standin_raw;   ///< the stand-in without a contract
+  std::string standin;       ///< wrapped: relative_inverse_depth, ImageNet mean/std
+  std::string bad_kind, bad_mean, bad_multiple, relative_cpp, negative, any_size, mean_std_probe;
+  std::string log;
+};
+
+// One python run makes every module: the stand-in and small probes with hand-written contracts.
+const RelativeFixture& fixture() {
+  static const RelativeFixture f = [] {
+    RelativeFixture r;
+    std::random_device rd;
+    std::mt19937_64 rng((static_cast<std::uint64_t>(rd()) << 32) ^ rd());
+    r.a = 0.2 + 4.8 * std::uniform_real_distribution<double>(0, 1)(rng);
+    r.b = -0.5 + 1.5 * std::uniform_real_distribution<double>(0, 1)(rng);
+    const std::string d = scratch("relative");
+    eval_test::fs::create_directories(d);
+    r.standin_raw = d + "/standin_raw.pt";
+    r.standin = d + "/standin.pt";
+    r.bad_kind = d + "/bad_kind.pt";
+    r.bad_mean = d + "/bad_mean.pt";
+    r.bad_multiple = d + "/bad_multiple.pt";
+    r.relative_cpp = d + "/relative_cpp.pt";
+    r.negative = d + "/negative.pt";
+    r.any_size = d + "/any_size.pt";
+    r.mean_std_probe = d + "/mean_std_probe.pt";
+    std::ostringstream py;
+    py.precision(17);
+    py << "import json, torch\n"
+       << "F = 'pose_aware_depth_contract.json'\n"
+       << "inner = torch.jit.load(" << quote(kSource + "/models/default_vanilla.pt") << ")\n"
+       << "class StandIn(torch.nn.Module):\n"
+       << "    def __init__(self, inner, a: float, b: float):\n"
+       << "        super().__init__()\n"
+       << "        self.inner = inner\n"
+       << "        self.a = a\n"
+       << "        self.b = b\n"
+       << "        self.register_buffer('mean', torch.tensor([0.485, 0.456, 0.406]).view(1, 3, 1, 1))\n"
+       << "        self.register_buffer('std', torch.tensor([0.229, 0.224, 0.225]).view(1, 3, 1, 1))\n"
+       << "    def forward(self, x: torch.Tensor) -> torch.Tensor:\n"
+       << "        rgb = (x * self.std + self.mean) * 2.0 - 1.0\n"
+       << "        depth = (self.inner(rgb) * 0.5 + 0.5) * 9.0 + 1.0\n"
+       << "        disp = self.a / depth + self.b\n"
+       << "        lo = disp.amin(dim=[1, 2, 3], keepdim=True)\n"
+       << "        hi = disp.amax(dim=[1, 2, 3], keepdim=True)\n"
+       << "        return (disp - lo) / (hi - lo)\n"
+       << "torch.jit.script(StandIn(inner, " << r.a << ", " << r.b << ")).save(" << quote(r.standin_raw) << ")\n"
+       << "class Red(torch.nn.Module):\n"  // any size; returns the normalised red channel (+ 3)
+       << "    def forward(self, x: torch.Tensor) -> torch.Tensor:\n"
+       << "        return x[:, 0:1] + 3.0\n"
+       << "class Neg(torch.nn.Module):\n"
+       << "    def forward(self, x: torch.Tensor) -> torch.Tensor:\n"
+       << "        return -torch.ones_like(x[:, 0:1])\n"
+       << "base = {'format': 'pose_aware_depth.model/1', 'kind': 'depth', 'architecture': {'name': 'probe'},\n"
+       << "        'input': {'width': 32, 'height': 24, 'channels': 3}, 'pose_encoding': 'none',\n"
+       << "        'output': {'kind': 'relative_depth'}}\n"
+       << "def save(m, path, **changes):\n"
+       << "    c = json.loads(json.dumps(base))\n"
+       << "    for k, v in changes.items():\n"
+       << "        if k == 'input': c['input'].update(v)\n"
+       << "        else: c[k] = v\n"
+       << "    torch.jit.script(m).save(path, _extra_files={F: json.dumps(c)})\n"
+       << "save(Red(), " << quote(r.bad_kind) << ", output={'kind': 'disparity'})\n"
+       << "save(Red(), " << quote(r.bad_mean) << ", input={'mean': [0.5, 0.5], 'std': [0.2, 0.2, 0.2]})\n"
+       << "save(Red(), " << quote(r.bad_multiple) << ", input={'size_multiple': 7})\n"
+       << "save(Red(), " << quote(r.relative_cpp) << ", pose_encoding='cpp', input={'channels': 4})\n"
+       << "save(Neg(), " << quote(r.negative) << ")\n"
+       << "save(Red(), " << quote(r.any_size) << ", input={'size_multiple': 8})\n"
+       << "save(Red(), " << quote(r.mean_std_probe) << ", input={'mean': [0.5, 0.4, 0.3], 'std': [0.25, 0.2, 0.1]})\n";
+    const std::string script = d + "/make_relative_models.py";
+    eval_test::writeText(script, py.str());
+    eval_test::CommandResult res = runCommand("/usr/bin/python3 " + quote(script));
+    r.log = res.output;
+    if (res.exit_code != 0) throw std::runtime_error("making the relative models failed:\n" + res.output);
+    res = runCommand(kWrap + " --model " + quote(r.standin_raw) + " --out " + quote(r.standin) +
+                     " --output relative_inverse_depth --width 160 --height 120 --mean 0.485,0.456,0.406"
+                     " --std 0.229,0.224,0.225 --name standin");
+    r.log += res.output;
+    if (res.exit_code != 0) throw std::runtime_error("wrap_model.py failed:\n" + res.output);
+    return r;
+  }();
+  return f;
+}
+
+std::string loadError(const std::string& path) {
+  try {
+    DepthPredictor p(path);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(ModelOutputKinds, BadContractsAreClearErrors) {
+  const RelativeFixture& f = fixture();
+  std::string e = loadError(f.bad_kind);
+  EXPECT_NE(e.find("output.kind"), std::string::npos) << e;
+  EXPECT_NE(e.find("relative_inverse_depth"), std::string::npos) << e;
+  e = loadError(f.bad_mean);
+  EXPECT_NE(e.find("3 values each"), std::string::npos) << e;
+  e = loadError(f.bad_multiple);
+  EXPECT_NE(e.find("does not divide by input.size_multiple 7"), std::string::npos) << e;
+  e = loadError(f.relative_cpp);
+  EXPECT_NE(e.find("RGB-only"), std::string::npos) << e;
+}
+
+TEST(ModelOutputKinds, MeanStdSizeMultipleAndNonPositiveOutputs) {
+  const RelativeFixture& f = fixture();
+  // Mean / std: the probe returns the normalised red channel + 3.
+  DepthPredictor probe(f.mean_std_probe);
+  EXPECT_TRUE(probe.contract().mean_std);
+  const CameraIntrinsics k = CameraIntrinsics::centred(64, 48, 60.0);
+  const cv::Mat rgb(48, 64, CV_8UC3, cv::Scalar(102, 0, 0));
+  DepthPrediction p = probe.predict(rgb, k, nullptr);
+  EXPECT_NEAR(p.model_raw.at<float>(5, 5), (102.0 / 255.0 - 0.5) / 0.25 + 3.0, 1e-5);
+  EXPECT_EQ(p.output_kind, DepthOutputKind::kRelativeDepth);
+  // Size multiple 8, largest 32x24: a 2:1 image runs at 32x16 (aspect kept), output back at 64x32.
+  DepthPredictor any(f.any_size);
+  const CameraIntrinsics wide = CameraIntrinsics::centred(64, 32, 60.0);
+  p = any.predict(cv::Mat(32, 64, CV_8UC3, cv::Scalar(0, 0, 0)), wide, nullptr);
+  EXPECT_EQ(p.model_raw.cols, 32);
+  EXPECT_EQ(p.model_raw.rows, 16);
+  EXPECT_EQ(p.depth.cols, 64);
+  EXPECT_EQ(p.depth.rows, 32);
+  EXPECT_EQ(p.invalid_output_pixels, 0u);
+  // Non-positive relative output: NaN (never 0) and counted.
+  DepthPredictor neg(f.negative);
+  p = neg.predict(cv::Mat(48, 64, CV_8UC3, cv::Scalar(1, 2, 3)), k, nullptr);
+  EXPECT_EQ(p.invalid_output_pixels, 32u * 24u);
+  EXPECT_EQ(cv::countNonZero(p.depth == p.depth), 0);
+}
+
+TEST(ModelOutputKinds, WrapModelWritesTheContractAndRefusesBadFlags) {
+  const RelativeFixture& f = fixture();
+  DepthPredictor s(f.standin);
+  EXPECT_EQ(s.contract().output_kind, DepthOutputKind::kRelativeInverseDepth);
+  EXPECT_TRUE(s.contract().mean_std);
+  EXPECT_NEAR(s.contract().stddev[2], 0.225, 1e-12);
+  EXPECT_EQ(s.contract().architecture, "standin");
+  EXPECT_DOUBLE_EQ(s.contract().depth_min_m, 1.0);
+  const std::string base = kWrap + " --model " + quote(f.standin_raw) + " --out " + quote(scratch("w.pt")) + " ";
+  auto expectRefusal = [&](const std::string& args, const std::string& part) {
+    const eval_test::CommandResult r = runCommand(base + args);
+    EXPECT_NE(r.exit_code, 0) << args;
+    EXPECT_NE(r.output.find(part), std::string::npos) << args << "\n" << r.output;
+  };
+  expectRefusal("--output disparity --width 160 --height 120", "invalid choice");
+  expectRefusal("--output relative_depth --width 160 --height 120 --mean 0.5,0.5 --std 1,1,1", "needs 3 values");
+  expectRefusal("--output relative_depth --width 160 --height 120 --mean 0.5,0.5,0.5", "together");
+  expectRefusal("--output relative_depth --width 160 --height 120 --multiple 14", "must divide by --multiple 14");
+  expectRefusal("--output relative_depth --width 100 --height 120", "forward on a 1x3x120x100 input failed");
+}
+
+// The acceptance test of the output kinds: a relative inverse-depth model made metric by the floor prior.
+TEST(ModelOutputKinds, FloorAlignmentMakesTheStandInMetric) {
+  const RelativeFixture& f = fixture();
+  const std::string data = scratch("uniform_set");
+  eval_test::CommandResult r = runPadepth("synth --preset uniform --count 36 --seed 16 --width 160 --height 120 "
+                                          "--fx 150 --threads 1 --quiet --out " + quote(data));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::vector<std::int64_t> ids;
+  for (const FrameRecord& rec : DatasetReader(data).records()) ids.push_back(rec.id);
+  const std::string list = scratch("uniform_all.txt");
+  writeFrameList(list, ids);
+  auto eval = [&](const std::string& model, const std::string& name, const std::string& extra) {
+    const std::string out = scratch(name);
+    const eval_test::CommandResult e = runPadepth("eval --model " + quote(model) + " --data " + quote(data) +
+                                                  " --list " + quote(list) + " --json " + quote(out) +
+                                                  " --threads 1 --quiet --report " + quote(out + ".md") + " " + extra);
+    if (e.exit_code != 0) throw std::runtime_error(e.output);
+    return readJson(out);
+  };
+  const json metric = eval(kSource + "/models/default_vanilla.pt", "metric.json", "");
+  const json floor = eval(f.standin, "floor.json", "--align floor");
+  const double m = metric["metrics"]["pooled"]["abs_rel"].get<double>();
+  const double a = floor["metrics"]["pooled"]["abs_rel"].get<double>();
+  const double u = floor["unaligned"]["metrics"]["pooled"]["abs_rel"].get<double>();
+  const double coverage = floor["metrics"]["coverage"].get<double>();
+  std::cout << "stand-in a = " << f.a << ", b = " << f.b << ": metric model AbsRel " << m << ", stand-in floor-aligned "
+            << a << " (coverage " << coverage << ", " << floor["alignment"]["frames_refused"] << " frames refused), "
+            << "unaligned " << u << "\n";
+  // Measured: metric model 0.379, stand-in floor-aligned 0.365 (coverage 0.58: the uniform set's pitch
+  // reaches 150 deg, where no floor is in view and the fit is refused), unaligned 0.715. The per-frame
+  // [0, 1] normalisation removes a and b, so these figures do not depend on the draw.
+  EXPECT_EQ(floor["alignment"]["mode"], "floor");
+  EXPECT_LE(a, 1.15 * m);
+  // Without alignment the same output is useless: far worse than the metric model (measured 1.9x).
+  EXPECT_GT(u, 1.5 * m);
+  // Refused frames are uncovered, not scored.
+  EXPECT_GT(coverage, 0.45);
+  EXPECT_LT(coverage, metric["metrics"]["coverage"].get<double>() + 1e-9);
+  const std::string report = eval_test::readText(scratch("floor.json.md"));
+  EXPECT_NE(report.find("a deployment figure"), std::string::npos) << report;
+  EXPECT_NE(report.find("model without alignment, pooled"), std::string::npos) << report;
+  // The oracle alignment measures structure only, and says so.
+  const json lsq = eval(f.standin, "lsq.json", "--align lsq");
+  EXPECT_LT(lsq["metrics"]["pooled"]["abs_rel"].get<double>(), u);
+  EXPECT_NE(lsq["alignment"]["description"].get<std::string>().find("structure only"), std::string::npos);
+  // A bad --align value is a usage error.
+  r = runPadepth("eval --model " + quote(f.standin) + " --data " + quote(data) + " --list " + quote(list) +
+                 " --json " + quote(scratch("x.json")) + " --align guess");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("none, median, lsq, floor"), std::string::npos) << r.output;
+}
+
+}  // namespace
+}  // namespace pose_aware_depth
