@@ -17,6 +17,9 @@ fixed_pitch_deg: 90.0       # deg, [0, 180]: 90 = looking at the horizon
 fixed_roll_deg: 0.0         # deg
 fixed_height_m: 1.5         # m above the floor
 ceiling_height: 0.0         # m; <= 0: the model's contract (3.0 m for our models)
+align: auto                 # auto (floor for relative models, none for metric) | none | floor
+align_smoothing_s: 1.0      # s; time constant of the alignment filter (0: none)
+align_ceiling_height: 0.0   # m; real ceiling height for the alignment; <= 0: floor only
 max_pose_age: 0.2           # s; an older pose is stale
 on_stale_pose: skip         # skip | last | fixed
 tf_timeout: 0.05            # s (wall) the worker waits for tf at the image stamp

@@ -124,6 +124,9 @@ json contractInfo(const DepthPredictor& p, const FramePipeline& pipe) {
           {"input", {{"width", c.input_width}, {"height", c.input_height}, {"channels", c.input_channels}}},
           {"ceiling_m", pipe.ceiling()},
           {"ceiling_overridden", pipe.ceilingOverridden()},
+          {"output_kind", depthOutputKindName(c.output_kind)},
+          {"align", pipe.aligning() ? "floor" : "none"},
+          {"align_smoothing_s", pipe.config().align_smoothing_s},
           {"training", c.document.contains("training") ? c.document["training"] : json()}};
 }
 

@@ -62,6 +62,9 @@ bool DepthNodelet::readParameters(FramePipelineConfig* c) {
   c->pose.fixed.roll = roll_deg * kDeg;
   pnh.param("ceiling_height", ceiling, 0.0);
   c->ceiling_m = ceiling > 0.0 ? ceiling : std::numeric_limits<double>::quiet_NaN();
+  pnh.param<std::string>("align", c->align, "auto");
+  pnh.param("align_smoothing_s", c->align_smoothing_s, 1.0);
+  pnh.param("align_ceiling_height", c->align_ceiling_m, 0.0);
   pnh.param("max_pose_age", c->pose.max_pose_age_s, 0.2);
   pnh.param("tf_timeout", c->pose.tf_timeout_s, 0.05);
   pnh.param("imu_wait", c->pose.imu_wait_s, 0.05);
@@ -115,11 +118,16 @@ void DepthNodelet::onInit() {
     NODELET_INFO_STREAM("loaded depth model '" << config_.model_path << "' (" << c.architecture << ", "
                         << poseEncodingName(c.pose_encoding) << ", " << c.input_width << "x" << c.input_height
                         << ", depth " << c.depth_min_m << "-" << c.depth_max_m << " m)");
-    if (!pipeline_->usesPose()) {
+    if (!pipeline_->needsPrior()) {
       NODELET_INFO_STREAM("model '" << config_.model_path
                           << "' takes no pose (RGB-only): running without a pose; pose_source "
                           << poseSourceName(config_.pose.source) << " is ignored");
     } else {
+      if (pipeline_->aligning()) {
+        NODELET_INFO_STREAM("output " << depthOutputKindName(c.output_kind) << ": aligned to the pose prior's floor"
+                            << " (align " << config_.align << ", align_smoothing_s " << config_.align_smoothing_s
+                            << " s)");
+      }
       NODELET_INFO_STREAM("pose_source " << poseSourceName(config_.pose.source) << ", height_source "
                           << heightSourceName(config_.pose.height_source) << ", on_stale_pose "
                           << stalePolicyName(config_.pose.on_stale) << ", max_pose_age "
@@ -346,6 +354,17 @@ void DepthNodelet::processFrame(const Frame& f) {
     if (r.outcome == FrameOutcome::kWaitingForPose) ++stats_.frames_waiting;
     if (r.outcome == FrameOutcome::kSkippedStale) ++stats_.skipped_stale;
     if (r.outcome == FrameOutcome::kDepth && r.prior.stale) ++stats_.stale_used;
+    if (r.align.active) {
+      stats_.align = r.align;
+      if (!r.align.fitted) ++stats_.align_refused;
+      if (r.align.held) ++stats_.align_held;
+    }
+  }
+  if (r.align.active && !r.align.fitted) {
+    warnInput("align_refused", image_topic_,
+              "floor alignment refused" + std::string(r.align.held ? " (recent alignment reused)" : " (depth published as NaN)") +
+                  ": " + r.align.reason,
+              "point the camera so that it sees some floor, and check the pose prior (pitch, roll, height)");
   }
   if (r.outcome != FrameOutcome::kDepth) return;
 
@@ -421,8 +440,19 @@ void DepthNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
     stat.addf("model_input", "%dx%d", c.input_width, c.input_height);
     stat.add("ceiling_m", pipeline_->ceiling());
   }
-  stat.add("pose_source", pipeline_ && !pipeline_->usesPose() ? "none (RGB-only model)"
-                                                              : poseSourceName(config_.pose.source));
+  stat.add("pose_source", pipeline_ && !pipeline_->needsPrior() ? "none (RGB-only model)"
+                                                                : poseSourceName(config_.pose.source));
+  if (pipeline_ && pipeline_->aligning()) {
+    stat.add("align", config_.align);
+    stat.add("align_scale", s.align.scale);
+    stat.add("align_shift", s.align.shift);
+    stat.add("align_frame_scale", s.align.frame_scale);
+    stat.add("align_support_px", s.align.support);
+    stat.add("align_residual_m", s.align.residual_m);
+    stat.add("align_frames_refused", s.align_refused);
+    stat.add("align_frames_held", s.align_held);
+    if (!s.align.fitted && !s.align.reason.empty()) stat.add("align_last_refusal", s.align.reason);
+  }
   stat.add("height_source", heightSourceName(config_.pose.height_source));
   stat.add("pose_status", s.pose_status);
   stat.add("pose_age_s", s.pose_age_s);

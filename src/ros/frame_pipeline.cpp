@@ -184,7 +184,26 @@ FramePipeline::FramePipeline(const FramePipelineConfig& config) : config_(config
   predictor_.reset(new DepthPredictor(config_.model_path, config_.ceiling_m));
   ceiling_m_ = predictor_->ceiling();
   ceiling_override_ = usesPose() && ceiling_m_ != predictor_->contract().ceiling_m;
-  if (usesPose() && config_.pose.source == PoseSourceKind::kPredicted) {
+  const ModelContract& contract = predictor_->contract();
+  if (config_.align == "floor") {
+    aligning_ = true;
+  } else if (config_.align == "auto" || config_.align.empty()) {
+    aligning_ = contract.isRelative();
+  } else if (config_.align == "none") {
+    if (contract.isRelative()) {
+      throw InputError("model '" + config_.model_path + "' outputs " + depthOutputKindName(contract.output_kind) +
+                       " (no metric scale): align none cannot give metres; use align auto or floor with a pose "
+                       "source (imu, tf, fixed or predicted) for its floor prior");
+    }
+  } else {
+    throw InputError("align '" + config_.align + "' is not one of auto, none, floor");
+  }
+  if (!std::isfinite(config_.align_smoothing_s) || config_.align_smoothing_s < 0) {
+    throw InputError("align_smoothing_s must be >= 0 s (0: no smoothing), got " +
+                     std::to_string(config_.align_smoothing_s));
+  }
+  if (aligning_) align_filter_.reset(new AlignmentFilter(config_.align_smoothing_s));
+  if (needsPrior() && config_.pose.source == PoseSourceKind::kPredicted) {
     if (config_.pose_model_path.empty()) {
       throw InputError("pose_source predicted needs pose_model_path (a pose regressor made by "
                        "`padepth train-pose`); set it, or choose pose_source imu, tf or fixed");
@@ -195,10 +214,49 @@ FramePipeline::FramePipeline(const FramePipelineConfig& config) : config_(config
 
 FramePipeline::~FramePipeline() = default;
 
+void FramePipeline::alignToPrior(DepthPrediction* pred, const CameraPose& prior, double stamp_s,
+                                 FrameAlignmentInfo* info) {
+  const ModelContract& c = predictor_->contract();
+  FloorAlignmentOptions o;
+  o.min_depth_m = c.depth_min_m;
+  o.max_depth_m = c.depth_max_m;
+  o.ceiling_height_m = config_.align_ceiling_m;
+  const FloorAlignmentResult fit = alignToFloor(pred->model_raw, pred->model_intrinsics, prior, c.output_kind, o);
+  info->active = true;
+  info->support = fit.support;
+  info->candidates = fit.candidates;
+  DepthAlignment use;
+  if (fit.ok) {
+    info->fitted = true;
+    info->frame_scale = fit.alignment.scale;
+    info->residual_m = fit.residual_m;
+    use = align_filter_->update(fit.alignment, stamp_s);
+  } else {
+    info->reason = fit.reason;
+    // A refused frame may borrow a recent filtered alignment (the scene cannot have changed much in a
+    // time constant); otherwise it has no scale it can stand behind and is published as NaN.
+    const double hold_s = std::max(0.5, 2.0 * config_.align_smoothing_s);
+    const double age = stamp_s - align_filter_->lastStamp();
+    if (align_filter_->initialised() && age >= 0 && age <= hold_s) {
+      info->held = true;
+      use = align_filter_->current();
+    } else {
+      pred->depth.setTo(std::numeric_limits<float>::quiet_NaN());
+      pred->model_depth.setTo(std::numeric_limits<float>::quiet_NaN());
+      info->scale = std::numeric_limits<double>::quiet_NaN();
+      info->shift = std::numeric_limits<double>::quiet_NaN();
+      return;
+    }
+  }
+  info->scale = use.scale;
+  info->shift = use.shift;
+  predictor_->applyAlignment(pred, use);
+}
+
 bool FramePipeline::usesPose() const { return predictor_->needsPose(); }
 
 bool FramePipeline::needsTf() const {
-  if (!usesPose()) return false;
+  if (!needsPrior()) return false;
   const PosePolicy& p = config_.pose;
   return p.source == PoseSourceKind::kTf || p.source == PoseSourceKind::kImu ||
          p.height_source == HeightSourceKind::kTf;
@@ -416,7 +474,7 @@ FrameResult FramePipeline::process(const FrameInput& in, const TfLookup* tf, boo
   const auto t_pose = Clock::now();
   CameraPose pose;
   const PosePolicy& p = config_.pose;
-  if (usesPose()) {
+  if (needsPrior()) {
     RawPose raw = lookupPose(in, tf);
     r.issue = raw.issue;
     if (raw.ok) {
@@ -472,8 +530,9 @@ FrameResult FramePipeline::process(const FrameInput& in, const TfLookup* tf, boo
   }
 
   const auto t_predict = Clock::now();
-  const DepthPrediction pred =
+  DepthPrediction pred =
       predictor_->predict(in.rgb, in.intrinsics, usesPose() ? &pose : nullptr, config_.output_resolution);
+  if (aligning_) alignToPrior(&pred, pose, in.stamp.toSec(), &r.align);
   r.predict_ms = msSince(t_predict);
   r.depth = pred.depth;
   r.intrinsics = pred.intrinsics;

@@ -139,7 +139,8 @@ void applyPipelineParameters(const std::map<std::string, YamlValue>& values, con
                                       "fixed_pitch_deg", "fixed_roll_deg", "fixed_height_m", "ceiling_height",
                                       "max_pose_age", "on_stale_pose", "output_resolution", "imu_use_orientation",
                                       "imu_time_constant", "imu_accel_gate_sigma", "imu_gravity", "imu_history",
-                                      "imu_max_gap", "pose_model_path", "model_path", "tf_timeout", "imu_wait"};
+                                      "imu_max_gap", "pose_model_path", "model_path", "tf_timeout", "imu_wait",
+                                      "align", "align_smoothing_s", "align_ceiling_height"};
   for (const auto& kv : values) {
     bool used = false;
     for (const char* k : kUsed) used = used || kv.first == k;
@@ -185,6 +186,9 @@ void applyPipelineParameters(const std::map<std::string, YamlValue>& values, con
   number("imu_gravity", &c->imu.gravity);
   number("imu_history", &c->imu.history_s);
   number("imu_max_gap", &c->imu.max_gap_s);
+  text("align", &c->align);
+  number("align_smoothing_s", &c->align_smoothing_s);
+  number("align_ceiling_height", &c->align_ceiling_m);
 }
 
 }  // namespace pose_aware_depth

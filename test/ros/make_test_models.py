@@ -11,6 +11,9 @@ Usage: make_test_models.py OUT_DIR   (run by CMake before the ROS tests; about 5
   pose.pt           pose regressor (posenet, 32x24)
   slow_cpp.pt       UNet base 32, 3 poolings, 320x240, cpp: a forward of ~0.1-0.3 s on 1 thread, so a
                     30 Hz input must drop frames (drop test)
+  floor_relative.pt RGB-only, 32x24, output kind relative_inverse_depth: 3 x the floor disparity of a
+                    camera at pitch 70 deg, roll 0, height 1.2 m (model intrinsics f 25, centred), plus
+                    0.1, times 1 + 2 % noise per pixel and forward (floor alignment tests)
   no_contract.pt    TorchScript without the contract extra file
   corrupt.pt        a text file named .pt
 """
@@ -48,6 +51,31 @@ def main():
     contract["depth"]["min_m"] = 0.5
     contract["depth"]["max_m"] = 20.0
     torch.jit.save(m, os.path.join(out, "tiny_range.pt"), _extra_files={mm.CONTRACT_FILE: json.dumps(contract)})
+
+    # A relative inverse-depth "network" that sees a floor: the image is ignored.
+    import math
+    pitch, height, f = math.radians(70.0), 1.2, 25.0
+    g = (0.0, math.sin(pitch), math.cos(pitch))
+    disp = torch.zeros(1, 1, 24, 32)
+    for v in range(24):
+        for u in range(32):
+            s = g[1] * (v - 11.5) / f + g[2]
+            disp[0, 0, v, u] = s / height if s > 0.1 else 0.02
+
+    class FloorRelative(torch.nn.Module):
+        def __init__(self, d):
+            super().__init__()
+            self.register_buffer("disp", d)
+
+        def forward(self, x: torch.Tensor) -> torch.Tensor:
+            y = 3.0 * self.disp + 0.1
+            return y * (1.0 + 0.02 * torch.randn_like(y)) + 0.0 * x[:, 0:1]
+
+    rel = {"format": mm.CONTRACT_FORMAT, "kind": "depth", "architecture": {"name": "floor_relative"},
+           "input": {"width": 32, "height": 24, "channels": 3}, "pose_encoding": "none",
+           "output": {"kind": "relative_inverse_depth"}, "depth": {"min_m": 1.0, "max_m": 10.0}}
+    torch.jit.script(FloorRelative(disp)).save(os.path.join(out, "floor_relative.pt"),
+                                               _extra_files={mm.CONTRACT_FILE: json.dumps(rel)})
 
     class Plain(torch.nn.Module):
         def forward(self, x: torch.Tensor) -> torch.Tensor:

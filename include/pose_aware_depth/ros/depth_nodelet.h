@@ -109,6 +109,8 @@ class DepthNodelet : public nodelet::Nodelet {
     double pose_age_s = 0.0;
     bool waiting_for_pose = true;
     int last_width = 0, last_height = 0;
+    FrameAlignmentInfo align;                      // the last frame's floor alignment
+    std::uint64_t align_refused = 0, align_held = 0;
   } stats_;
   // Rates between diagnostics updates.
   ros::WallTime rate_time_;

@@ -27,6 +27,7 @@
 #include "pose_aware_depth/core/camera_model.h"
 #include "pose_aware_depth/core/camera_pose.h"
 #include "pose_aware_depth/core/imu_gravity_estimator.h"
+#include "pose_aware_depth/core/floor_alignment.h"
 #include "pose_aware_depth/inference/depth_predictor.h"
 #include "pose_aware_depth/ros/tf_lookup.h"
 
@@ -77,6 +78,13 @@ struct FramePipelineConfig {
   /// CPP ceiling C (m). NaN or <= 0: the model's contract (what it was trained with).
   double ceiling_m = std::numeric_limits<double>::quiet_NaN();
   OutputResolution output_resolution = OutputResolution::kInput;
+  /// Floor alignment (floor_alignment.h) of the prediction to the pose prior's floor: "auto" (floor
+  /// for relative models, none for metric ones), "none", "floor". A relative model with "none" is
+  /// refused (its output has no metric scale).
+  std::string align = "auto";
+  double align_smoothing_s = 1.0;  ///< time constant of the log-scale filter, s (0: none)
+  /// Real ceiling height above the floor, m, for aligning on ceiling pixels too; <= 0: floor only.
+  double align_ceiling_m = 0.0;
   PosePolicy pose;
   ImuGravityEstimatorParams imu;
 };
@@ -118,6 +126,20 @@ struct PoseIssue {
   bool empty() const { return kind.empty(); }
 };
 
+/// What the floor alignment did on a frame (FrameResult::align).
+struct FrameAlignmentInfo {
+  bool active = false;     ///< the pipeline aligns (align floor, or auto with a relative model)
+  bool fitted = false;     ///< this frame's fit was accepted (else refused: reason)
+  bool held = false;       ///< refused, but the filtered alignment of a recent frame was used
+  double scale = 1.0;      ///< alignment used (filtered), see depth_output.h for units
+  double shift = 0.0;
+  double frame_scale = std::numeric_limits<double>::quiet_NaN();  ///< this frame's own fit
+  int support = 0;         ///< supporting floor pixels of this frame's fit
+  int candidates = 0;
+  double residual_m = std::numeric_limits<double>::quiet_NaN();
+  std::string reason;      ///< why the fit was refused
+};
+
 struct FrameResult {
   FrameOutcome outcome = FrameOutcome::kWaitingForPose;
   cv::Mat depth;                ///< CV_32FC1 m, NaN invalid, at `intrinsics` (kDepth only)
@@ -130,6 +152,7 @@ struct FrameResult {
   double pose_ms = 0.0;         ///< time spent finding the pose (includes tf / IMU waits)
   double predict_ms = 0.0;      ///< time spent in the predictor (preprocessing, forward, resize back)
   double cpp_ms = 0.0;          ///< time spent on the published CPP map
+  FrameAlignmentInfo align;     ///< floor alignment of this frame (align.active false: none)
 };
 
 class FramePipeline {
@@ -144,14 +167,18 @@ class FramePipeline {
 
   const FramePipelineConfig& config() const { return config_; }
   DepthPredictor& predictor() { return *predictor_; }
-  /// False for RGB-only models: no pose is looked up and the prior says SOURCE_NONE.
+  /// False for RGB-only models: the model takes no pose.
   bool usesPose() const;
+  /// True when the pose prior is looked up: the model takes it, or the floor alignment needs it.
+  bool needsPrior() const { return usesPose() || aligning_; }
+  /// True when predictions are aligned to the prior's floor (align floor, or auto and relative).
+  bool aligning() const { return aligning_; }
   /// The CPP ceiling in use (contract or override), m.
   double ceiling() const { return ceiling_m_; }
   /// True when the ceiling override differs from the contract's.
   bool ceilingOverridden() const { return ceiling_override_; }
   /// Whether IMU samples are consumed (pose_source imu).
-  bool needsImu() const { return config_.pose.source == PoseSourceKind::kImu && usesPose(); }
+  bool needsImu() const { return config_.pose.source == PoseSourceKind::kImu && needsPrior(); }
   /// Whether tf is consulted (tf source, tf height, or the camera <- imu rotation).
   bool needsTf() const;
 
@@ -172,12 +199,15 @@ class FramePipeline {
   bool heightAt(const FrameInput& in, const TfLookup* tf, double* height, double* age, PoseIssue* issue);
   bool updateCameraFromImu(const FrameInput& in, const TfLookup* tf, PoseIssue* issue);
   void waitForImu(const ros::Time& stamp);
+  void alignToPrior(DepthPrediction* pred, const CameraPose& prior, double stamp_s, FrameAlignmentInfo* info);
 
   FramePipelineConfig config_;
   std::unique_ptr<DepthPredictor> predictor_;
   std::unique_ptr<PoseRegressor> regressor_;
   double ceiling_m_ = 3.0;
   bool ceiling_override_ = false;
+  bool aligning_ = false;
+  std::unique_ptr<AlignmentFilter> align_filter_;
 
   ImuGravityEstimator imu_;
   mutable std::mutex imu_mutex_;

@@ -50,6 +50,11 @@ int runBagEval(const std::vector<std::string>& raw_args) {
                                 "override it")
       .option("pose-source", "imu|tf|fixed|predicted", "pose given to the models (default: the config's, else imu)")
       .option("pose-model", "POSE.pt", "pose regressor for --pose-source predicted (the config's pose_model_path)")
+      .option("align", "auto|none|floor",
+              "floor alignment of the predictions to the pose prior's floor, as the nodelet does it (with its "
+              "temporal filter): auto = floor for relative models, none for metric ones (default: the config's, "
+              "else auto)")
+      .option("align-smoothing-s", "S", "time constant of the alignment filter, s (default: the config's, else 1)")
       .option("image-topic", "T", "rectified colour images", "/camera/color/image_raw")
       .option("info-topic", "T", "camera_info of the colour images", "/camera/color/camera_info")
       .option("gt-topic", "T", "ground-truth depth (32FC1 m, NaN invalid; or 16UC1 mm), registered to the colour image",
@@ -112,6 +117,16 @@ int runBagEval(const std::vector<std::string>& raw_args) {
     if (!explicit_height_source) c.pose.height_source = parseHeightSource("", c.pose.source);
   }
   if (p.isSet("pose-model")) c.pose_model_path = p.str("pose-model");
+  if (p.isSet("align")) {
+    c.align = p.str("align");
+    if (c.align != "auto" && c.align != "none" && c.align != "floor") {
+      throw cli::UsageError("--align must be auto, none or floor for bag-eval, got '" + c.align + "'");
+    }
+  }
+  if (p.isSet("align-smoothing-s")) {
+    c.align_smoothing_s = p.num("align-smoothing-s");
+    if (!(c.align_smoothing_s >= 0)) throw cli::UsageError("--align-smoothing-s must be >= 0 (0: no smoothing)");
+  }
   if (c.pose.source == PoseSourceKind::kPredicted && c.pose_model_path.empty()) {
     throw cli::UsageError("--pose-source predicted needs --pose-model POSE.pt (a pose regressor from `padepth train-pose`)");
   }

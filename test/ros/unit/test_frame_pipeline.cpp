@@ -545,3 +545,76 @@ TEST(FramePipelineErrors, ParametersAreParsedAndChecked) {
 
 }  // namespace
 }  // namespace pose_aware_depth
+
+namespace pose_aware_depth {
+namespace {
+
+FramePipelineConfig floorConfig(const std::string& align) {
+  FramePipelineConfig c = configFor("floor_relative.pt", PoseSourceKind::kFixed);
+  c.pose.fixed.pitch = 70 * kDeg;
+  c.pose.fixed.roll = 0.0;
+  c.pose.fixed.height = 1.2;
+  c.align = align;
+  c.align_smoothing_s = 1.0;
+  return c;
+}
+
+// A relative inverse-depth model (3 x floor disparity + 0.1, 2 % noise per pixel and frame) seen by a
+// static camera whose fixed prior matches it: the pipeline aligns it to metres, the filtered scale is
+// steady, and the prior is looked up although the model takes no pose.
+TEST(FramePipelineAlign, RelativeModelIsAlignedAndSteady) {
+  FramePipeline pipe(floorConfig("auto"));
+  EXPECT_FALSE(pipe.usesPose());
+  EXPECT_TRUE(pipe.aligning());
+  EXPECT_TRUE(pipe.needsPrior());
+  const CameraIntrinsics k = CameraIntrinsics::centred(64, 48, 50.0);
+  FrameInput in;
+  in.rgb = cv::Mat(48, 64, CV_8UC3, cv::Scalar(90, 90, 90));
+  in.intrinsics = k;
+  in.frame_id = test::kOptical;
+  std::vector<double> scales;
+  FrameResult r;
+  for (int i = 0; i < 50; ++i) {
+    in.stamp = kT0 + ros::Duration(0.1 * i);
+    r = pipe.process(in, nullptr, false);
+    ASSERT_EQ(r.outcome, FrameOutcome::kDepth);
+    ASSERT_TRUE(r.align.active);
+    ASSERT_TRUE(r.align.fitted) << r.align.reason;
+    if (i >= 20) scales.push_back(r.align.scale);
+  }
+  double mean = 0, var = 0;
+  for (double s : scales) mean += s / scales.size();
+  for (double s : scales) var += (s - mean) * (s - mean) / scales.size();
+  // 1 / z = (raw - 0.1) / 3: scale 1/3. Measured: mean within 1 %, std/mean ~0.2 %; bounds 3 % and 1 %.
+  EXPECT_NEAR(mean * 3.0, 1.0, 0.03);
+  EXPECT_LT(std::sqrt(var) / mean, 0.01);
+  EXPECT_GT(r.align.support, 0);
+  EXPECT_TRUE(std::isfinite(r.align.residual_m));
+  // Floor pixels come out at the floor's depth h / s (bottom row centre, model pixel (15.5, 23)).
+  const double s = std::sin(70 * kDeg) * (47 - 23.5) / 50.0 + std::cos(70 * kDeg);
+  EXPECT_NEAR(r.depth.at<float>(47, 32), 1.2 / s, 0.05 * 1.2 / s);
+  EXPECT_EQ(r.prior.source, PriorSource::kFixed);
+}
+
+TEST(FramePipelineAlign, BadAlignSettingsAreRefusedAtStart) {
+  try {
+    FramePipeline pipe(floorConfig("none"));
+    FAIL() << "a relative model with align none must be refused";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("no metric scale"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(FramePipeline{floorConfig("sideways")}, InputError);
+  FramePipelineConfig c = floorConfig("floor");
+  c.align_smoothing_s = -1.0;
+  EXPECT_THROW(FramePipeline{c}, InputError);
+  // A metric model: auto does not align; floor does (a correction factor).
+  FramePipelineConfig m = configFor("tiny_none.pt", PoseSourceKind::kFixed);
+  EXPECT_FALSE(FramePipeline{m}.aligning());
+  m.align = "floor";
+  FramePipeline aligned(m);
+  EXPECT_TRUE(aligned.aligning());
+  EXPECT_TRUE(aligned.needsPrior());
+}
+
+}  // namespace
+}  // namespace pose_aware_depth
