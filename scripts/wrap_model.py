@@ -26,28 +26,30 @@ import json
 import math
 import sys
 
-import torch
-import torch.nn.functional as F
-
 CONTRACT_FILE = "pose_aware_depth_contract.json"
 CONTRACT_FORMAT = "pose_aware_depth.model/1"
 KINDS = ["metric_depth", "relative_depth", "relative_inverse_depth"]
 
 
-class Adapter(torch.nn.Module):
-    """Makes the output N x 1 x H x W at the input's size; the wrapped module is kept as is."""
+def make_adapter(inner):
+    """A scripted module making the output N x 1 x H x W at the input's size; `inner` is kept as is."""
+    import torch
+    import torch.nn.functional as F
 
-    def __init__(self, inner):
-        super().__init__()
-        self.inner = inner
+    class Adapter(torch.nn.Module):
+        def __init__(self, inner):
+            super().__init__()
+            self.inner = inner
 
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        y = self.inner(x)
-        if y.dim() == 3:
-            y = y.unsqueeze(1)
-        if y.shape[2] != x.shape[2] or y.shape[3] != x.shape[3]:
-            y = F.interpolate(y, size=[x.shape[2], x.shape[3]], mode="bilinear", align_corners=False)
-        return y
+        def forward(self, x: torch.Tensor) -> torch.Tensor:
+            y = self.inner(x)
+            if y.dim() == 3:
+                y = y.unsqueeze(1)
+            if y.shape[2] != x.shape[2] or y.shape[3] != x.shape[3]:
+                y = F.interpolate(y, size=[x.shape[2], x.shape[3]], mode="bilinear", align_corners=False)
+            return y
+
+    return torch.jit.script(Adapter(inner))
 
 
 def triple(text, flag):
@@ -97,6 +99,13 @@ def main():
                  % (a.width, a.height, a.multiple))
     if not (0 < a.min_depth_m < a.max_depth_m and math.isfinite(a.max_depth_m)):
         sys.exit("wrap_model.py: need 0 < --min-depth-m < --max-depth-m")
+    mean = std = None
+    if a.mean is not None:
+        mean, std = triple(a.mean, "--mean"), triple(a.std, "--std")
+        if not all(v > 0 for v in std):
+            sys.exit("wrap_model.py: --std values must be positive")
+
+    import torch  # after the flag checks: a wrong flag is reported without the slow import
 
     extra = {CONTRACT_FILE: ""}
     try:
@@ -117,7 +126,7 @@ def main():
                  % (tuple(y.shape) if isinstance(y, torch.Tensor) else type(y)))
     wrapped = module
     if y.dim() == 3 or tuple(y.shape[-2:]) != (a.height, a.width):
-        wrapped = torch.jit.script(Adapter(module))
+        wrapped = make_adapter(module)
         with torch.no_grad():
             y = wrapped(x)
     if not torch.isfinite(y).all():
@@ -135,11 +144,9 @@ def main():
     arch["name"] = arch.get("name", a.name) if a.name == "wrapped" else a.name
     contract["architecture"] = arch
     inp = {"width": a.width, "height": a.height, "channels": 3, "layout": ["r", "g", "b"]}
-    if a.mean is not None:
-        inp["mean"] = triple(a.mean, "--mean")
-        inp["std"] = triple(a.std, "--std")
-        if not all(s > 0 for s in inp["std"]):
-            sys.exit("wrap_model.py: --std values must be positive")
+    if mean is not None:
+        inp["mean"] = mean
+        inp["std"] = std
     else:
         inp["rgb_range"] = [-1.0, 1.0]
     if a.multiple is not None:

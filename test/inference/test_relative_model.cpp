@@ -182,7 +182,13 @@ TEST(ModelOutputKinds, WrapModelWritesTheContractAndRefusesBadFlags) {
   expectRefusal("--output relative_depth --width 160 --height 120 --mean 0.5,0.5 --std 1,1,1", "needs 3 values");
   expectRefusal("--output relative_depth --width 160 --height 120 --mean 0.5,0.5,0.5", "together");
   expectRefusal("--output relative_depth --width 160 --height 120 --multiple 14", "must divide by --multiple 14");
-  expectRefusal("--output relative_depth --width 100 --height 120", "forward on a 1x3x120x100 input failed");
+  // Flag errors are found before torch is imported; one file error needs the import.
+  eval_test::writeText(scratch("not_torchscript.pt"), "text\n");
+  const eval_test::CommandResult nts = runCommand(kWrap + " --model " + quote(scratch("not_torchscript.pt")) +
+                                                  " --out " + quote(scratch("w.pt")) +
+                                                  " --output relative_depth --width 160 --height 120");
+  EXPECT_NE(nts.exit_code, 0);
+  EXPECT_NE(nts.output.find("is not a TorchScript file"), std::string::npos) << nts.output;
 }
 
 // The acceptance test of the output kinds: a relative inverse-depth model made metric by the floor prior.
@@ -193,7 +199,8 @@ TEST(ModelOutputKinds, FloorAlignmentMakesTheStandInMetric) {
                                           "--fx 150 --threads 1 --quiet --out " + quote(data));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   std::vector<std::int64_t> ids;
-  for (const FrameRecord& rec : DatasetReader(data).records()) ids.push_back(rec.id);
+  const DatasetReader reader(data);
+  for (const FrameRecord& rec : reader.records()) ids.push_back(rec.id);
   const std::string list = scratch("uniform_all.txt");
   writeFrameList(list, ids);
   auto eval = [&](const std::string& model, const std::string& name, const std::string& extra) {
