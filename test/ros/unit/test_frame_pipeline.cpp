@@ -585,7 +585,7 @@ TEST(FramePipelineAlign, RelativeModelIsAlignedAndSteady) {
   double mean = 0, var = 0;
   for (double s : scales) mean += s / scales.size();
   for (double s : scales) var += (s - mean) * (s - mean) / scales.size();
-  // 1 / z = (raw - 0.1) / 3: scale 1/3. Measured: mean within 1 %, std/mean ~0.2 %; bounds 3 % and 1 %.
+  // 1 / z = (raw - 0.1) / 3: scale 1/3. Measured: 3 x mean 0.9999, std/mean 0.03 %; bounds 3 % and 1 %.
   EXPECT_NEAR(mean * 3.0, 1.0, 0.03);
   EXPECT_LT(std::sqrt(var) / mean, 0.01);
   EXPECT_GT(r.align.support, 0);
