@@ -218,9 +218,6 @@ TEST(FloorAlignment, RecoversScaleAndShiftOfInverseDepth) {
   }
   ASSERT_GE(accepted, 9);
   std::sort(abs_rels.begin(), abs_rels.end());
-#ifdef FA_DEBUG
-  std::printf("inverse: accepted %d median AbsRel %.4f\n", accepted, abs_rels[abs_rels.size() / 2]);
-#endif
   // Measured (seed 1602, 12 of 12 accepted): median AbsRel 0.042 with 3 % noise. Bound 0.08.
   EXPECT_LT(abs_rels[abs_rels.size() / 2], 0.08);
 }
@@ -248,9 +245,6 @@ TEST(FloorAlignment, LargeTableDoesNotPullTheFit) {
     const pad::FloorAlignmentResult r = pad::alignToFloor(raw, k, pose, kind);
     ASSERT_TRUE(r.ok) << r.reason;
     const cv::Mat d = pad::applyDepthAlignment(raw, kind, r.alignment, 1, 10);
-#ifdef FA_DEBUG
-    std::printf("table: %s AbsRel %.4f\n", pad::depthOutputKindName(kind), absRel(d, depth));
-#endif
     // Measured: AbsRel 0.024 (scale) and 0.027 (scale and shift) with 3 % noise; fitting the table
     // would put the floor at (1.4 - 0.75) / 1.4 of its depth (AbsRel ~0.5 on the floor pixels).
     EXPECT_LT(absRel(d, depth), 0.06) << pad::depthOutputKindName(kind);
@@ -335,9 +329,6 @@ TEST(AlignmentFilter, SteadyWhenStaticAndFollowsSteps) {
   double mean = 0, var = 0;
   for (double s : settled) mean += s / settled.size();
   for (double s : settled) var += (s - mean) * (s - mean) / settled.size();
-#ifdef FA_DEBUG
-  std::printf("filter: std/mean %.5f\n", std::sqrt(var) / mean);
-#endif
   // Measured: std/mean 0.32 % (3 % scatter x sqrt(k / (2 - k)), k = 0.095, predicts 0.67 %); bound 1 %
   // (the figure).
   EXPECT_LT(std::sqrt(var) / mean, 0.01);
