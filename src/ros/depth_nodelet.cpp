@@ -224,6 +224,16 @@ void DepthNodelet::reconfigureCb(DepthNodeletConfig& c, uint32_t /*level*/) {
   } else {
     c.max_output_rate = max_output_rate_;
   }
+  const std::string view_problem = outputs_.setTunables(c.colorized_min_m, c.colorized_max_m,
+                                                       c.obstacle_min_height_m, c.obstacle_max_height_m);
+  if (!view_problem.empty()) {
+    NODELET_WARN_STREAM("dynamic_reconfigure: " << view_problem << "; the colour range and obstacle band keep their values");
+    const DepthOutputsConfig v = outputs_.config();
+    c.colorized_min_m = v.colorized_min_m;
+    c.colorized_max_m = v.colorized_max_m;
+    c.obstacle_min_height_m = v.band.min_height_m;
+    c.obstacle_max_height_m = v.band.max_height_m;
+  }
   NODELET_INFO_STREAM("parameters: fixed pose " << c.fixed_pitch_deg << " deg, " << c.fixed_roll_deg << " deg, "
                       << c.fixed_height_m << " m; on_stale_pose " << c.on_stale_pose << ", max_pose_age "
                       << c.max_pose_age << " s; max_output_rate " << c.max_output_rate << " Hz"

@@ -52,8 +52,34 @@ std::string DepthOutputs::readParameters(ros::NodeHandle& pnh) {
   std::string p = colorizeRangeProblem(c.colorized_min_m, c.colorized_max_m);
   if (p.empty()) p = c.band.problem();
   if (!p.empty()) return p;
-  band_.reset(new ObstacleBand(c.band));
+  band_ = std::make_shared<ObstacleBand>(c.band);
   return "";
+}
+
+std::string DepthOutputs::setTunables(double colorized_min_m, double colorized_max_m, double obstacle_min_height_m,
+                                      double obstacle_max_height_m) {
+  std::string p = colorizeRangeProblem(colorized_min_m, colorized_max_m);
+  ObstacleBandParams band;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    band = config_.band;
+  }
+  band.min_height_m = obstacle_min_height_m;
+  band.max_height_m = obstacle_max_height_m;
+  if (p.empty()) p = band.problem();
+  if (!p.empty()) return p;
+  auto next = std::make_shared<ObstacleBand>(band);
+  std::lock_guard<std::mutex> lock(mutex_);
+  config_.colorized_min_m = colorized_min_m;
+  config_.colorized_max_m = colorized_max_m;
+  config_.band = band;
+  band_ = next;
+  return "";
+}
+
+DepthOutputsConfig DepthOutputs::config() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return config_;
 }
 
 void DepthOutputs::advertise(ros::NodeHandle& nh, image_transport::ImageTransport& it,
@@ -83,7 +109,13 @@ void DepthOutputs::publish(const sensor_msgs::ImageConstPtr& image, const FrameI
   const CameraIntrinsics& k = r.intrinsics;
 
   if (pub_colorized_.getNumSubscribers() > 0) {
-    pub_colorized_.publish(matToMsg(colorizeDepth(r.depth, config_.colorized_min_m, config_.colorized_max_m),
+    double lo = 0.0, hi = 0.0;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      lo = config_.colorized_min_m;
+      hi = config_.colorized_max_m;
+    }
+    pub_colorized_.publish(matToMsg(colorizeDepth(r.depth, lo, hi),
                                     sensor_msgs::image_encodings::BGR8, header));
     std::lock_guard<std::mutex> lock(mutex_);
     ++colorized_published_;
@@ -136,7 +168,12 @@ void DepthOutputs::publish(const sensor_msgs::ImageConstPtr& image, const FrameI
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<Eigen::Vector3f> pts;
   VirtualScan scan;
-  band_->compute(r.depth, k, pose, want_cloud ? &pts : nullptr, want_scan ? &scan : nullptr);
+  std::shared_ptr<ObstacleBand> band;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    band = band_;
+  }
+  band->compute(r.depth, k, pose, want_cloud ? &pts : nullptr, want_scan ? &scan : nullptr);
   const double band_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   std_msgs::Header lh = header;
   lh.frame_id = level;

@@ -166,6 +166,25 @@ TEST_F(NodeletReconfigure, BadStalePolicyIsRefusedAndNamed) {
   EXPECT_NE(std::abs(out_->priors().back().pitch - 80.0 * kDeg) < 1e-9, true);
 }
 
+TEST_F(NodeletReconfigure, ObstacleBandAndColourRangeChangeAndBadBandIsRefused) {
+  ++run_;
+  dynamic_reconfigure::Config now;
+  ASSERT_TRUE(reconfigure({{{"obstacle_min_height_m", 0.3}, {"obstacle_max_height_m", 1.2},
+                            {"colorized_min_m", 0.5}, {"colorized_max_m", 4.0}}, {}}, &now));
+  EXPECT_DOUBLE_EQ(doubleIn(now, "obstacle_min_height_m"), 0.3);
+  EXPECT_DOUBLE_EQ(doubleIn(now, "obstacle_max_height_m"), 1.2);
+  EXPECT_DOUBLE_EQ(doubleIn(now, "colorized_max_m"), 4.0);
+  // A band whose lower end is not below its upper end: refused, the answer is what is in use.
+  ASSERT_TRUE(reconfigure({{{"obstacle_min_height_m", 1.5}, {"obstacle_max_height_m", 1.0}}, {}}, &now));
+  EXPECT_DOUBLE_EQ(doubleIn(now, "obstacle_min_height_m"), 0.3);
+  EXPECT_DOUBLE_EQ(doubleIn(now, "obstacle_max_height_m"), 1.2);
+  // Back to the defaults for the other tests.
+  ASSERT_TRUE(reconfigure({{{"obstacle_min_height_m", 0.1}, {"obstacle_max_height_m", 1.8},
+                            {"colorized_min_m", 1.0}, {"colorized_max_m", 6.0}}, {}}, &now));
+  const std::size_t n = out_->priors().size();
+  ASSERT_TRUE(publishUntil([&] { return out_->priors().size() >= n + 2; }, 30.0));
+}
+
 TEST_F(NodeletReconfigure, OutputRateLimitBoundsTheDepthCount) {
   ++run_;
   DiagnosticsWatcher diag(nh_);

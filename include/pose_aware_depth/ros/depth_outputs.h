@@ -61,18 +61,25 @@ class DepthOutputs {
   /// Adds the outputs' values to the nodelet's diagnostics. uses_pose: false for RGB-only models.
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat, bool uses_pose) const;
 
+  /// Changes the colour range and the obstacle band while running (dynamic_reconfigure). Returns an
+  /// empty string when applied, else the problem (nothing changes then). Any thread; the next frame
+  /// uses the new values whole.
+  std::string setTunables(double colorized_min_m, double colorized_max_m, double obstacle_min_height_m,
+                          double obstacle_max_height_m);
+  DepthOutputsConfig config() const;
+
   /// The level frame's name for an optical frame.
   std::string levelFrameFor(const std::string& optical_frame) const;
 
  private:
   DepthOutputsConfig config_;
-  std::unique_ptr<ObstacleBand> band_;
+  std::shared_ptr<ObstacleBand> band_;  // used by the worker only; replaced whole by setTunables (under mutex_)
   std::unique_ptr<tf2_ros::TransformBroadcaster> tf_broadcaster_;
   image_transport::Publisher pub_colorized_, pub_rgb_;
   ros::Publisher pub_obstacles_, pub_scan_;
   bool advertised_ = false;
 
-  mutable std::mutex mutex_;
+  mutable std::mutex mutex_;  // guards config_'s tunables, band_ and the counters
   std::uint64_t colorized_published_ = 0, rgb_published_ = 0, obstacles_published_ = 0, scans_published_ = 0;
   std::uint64_t obstacle_points_last_ = 0;
   double band_ms_last_ = 0.0;
