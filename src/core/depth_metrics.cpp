@@ -24,7 +24,7 @@ struct FrameSums {
   std::int64_t delta_hits[3] = {0, 0, 0};
 };
 
-FrameSums sumFrame(const cv::Mat& prediction, const cv::Mat& ground_truth) {
+FrameSums sumFrame(const cv::Mat& prediction, const cv::Mat& ground_truth, double min_m, double max_m) {
   FrameSums frame;
   for (int v = 0; v < ground_truth.rows; ++v) {
     const float* gt_row = ground_truth.ptr<float>(v);
@@ -32,7 +32,7 @@ FrameSums sumFrame(const cv::Mat& prediction, const cv::Mat& ground_truth) {
     FrameSums row;
     for (int u = 0; u < ground_truth.cols; ++u) {
       const double g = gt_row[u];
-      if (!isValidDepthTarget(g)) continue;  // finite, in [kMinDepthM, kMaxDepthM]
+      if (!(std::isfinite(g) && g >= min_m && g <= max_m)) continue;  // the evaluated range
       ++row.valid;
       const double d = pred_row[u];
       if (!isCoveringPrediction(d)) continue;
@@ -223,7 +223,7 @@ void DepthMetricsAccumulator::addFrame(const cv::Mat& prediction, const cv::Mat&
   const int roll_bin = poseBin(PoseAxis::kRoll, true_pose.roll);
   const int height_bin = poseBin(PoseAxis::kHeight, true_pose.height);
 
-  const FrameSums f = sumFrame(prediction, ground_truth);
+  const FrameSums f = sumFrame(prediction, ground_truth, min_m_, max_m_);
   GroupSums frame;
   if (f.valid == 0) {
     frame.frames_skipped = 1;
@@ -257,10 +257,24 @@ void DepthMetricsAccumulator::merge(const DepthMetricsAccumulator& other) {
     merge(copy);
     return;
   }
+  if (other.min_m_ != min_m_ || other.max_m_ != max_m_) {
+    std::ostringstream m;
+    m << "cannot merge depth metrics over [" << other.min_m_ << ", " << other.max_m_ << "] m into ones over ["
+      << min_m_ << ", " << max_m_ << "] m (evaluate both with the same depth range)";
+    throw InputError(m.str());
+  }
   overall_.add(other.overall_);
   mergeBins(&pitch_, other.pitch_);
   mergeBins(&roll_, other.roll_);
   mergeBins(&height_, other.height_);
+}
+
+DepthMetricsAccumulator::DepthMetricsAccumulator(double min_m, double max_m) : min_m_(min_m), max_m_(max_m) {
+  if (!(std::isfinite(min_m) && std::isfinite(max_m) && min_m > 0 && max_m > min_m)) {
+    std::ostringstream m;
+    m << "depth metrics: evaluated range [" << min_m << ", " << max_m << "] m must satisfy 0 < min < max";
+    throw InputError(m.str());
+  }
 }
 
 std::int64_t DepthMetricsAccumulator::frameCount() const {
@@ -269,6 +283,8 @@ std::int64_t DepthMetricsAccumulator::frameCount() const {
 
 DepthMetricsResult DepthMetricsAccumulator::result() const {
   DepthMetricsResult r;
+  r.depth_min_m = min_m_;
+  r.depth_max_m = max_m_;
   r.overall = groupResult(overall_);
   r.pitch_bins = binsResult(PoseAxis::kPitch, pitch_);
   r.roll_bins = binsResult(PoseAxis::kRoll, roll_);
@@ -313,7 +329,7 @@ nlohmann::json depthMetricsGroupToJson(const DepthMetricsGroup& g) {
 
 nlohmann::json DepthMetricsResult::toJson() const {
   nlohmann::json j = depthMetricsGroupToJson(overall);
-  j["depth_range_m"] = {kMinDepthM, kMaxDepthM};
+  j["depth_range_m"] = {depth_min_m, depth_max_m};
   j["headline"] = "pooled";
   nlohmann::json breakdown;
   breakdown["binned_by"] = "true pose";

@@ -75,6 +75,14 @@ ModelContract ModelContract::fromJson(const std::string& text, const std::string
     if (d.contains("depth") && d["depth"].is_object()) {
       c.depth_min_m = getField<double>(d["depth"], "min_m", "depth.", source);
       c.depth_max_m = getField<double>(d["depth"], "max_m", "depth.", source);
+      if (d["depth"].contains("normalisation")) {
+        const std::string n = getField<std::string>(d["depth"], "normalisation", "depth.", source);
+        try {
+          c.depth_normalisation = parseDepthNormalisation(n);
+        } catch (const InputError& e) {
+          fail(source, std::string("depth.normalisation: ") + e.what());
+        }
+      }
     }
     if (!(c.depth_min_m > 0 && c.depth_max_m > c.depth_min_m && std::isfinite(c.depth_max_m))) {
       fail(source, "depth range must satisfy 0 < min_m < max_m");
@@ -86,6 +94,11 @@ ModelContract ModelContract::fromJson(const std::string& text, const std::string
 }
 
 void ModelContract::denormalise(const float* normalised, std::size_t count, float* metres) const {
+  if (depth_normalisation == DepthNormalisation::kLog) {
+    const DepthRange r = depthRange();
+    for (std::size_t i = 0; i < count; ++i) metres[i] = static_cast<float>(r.denormalise(normalised[i]));
+    return;
+  }
   const float range = static_cast<float>(depth_max_m - depth_min_m);
   const float lo = static_cast<float>(depth_min_m);
   for (std::size_t i = 0; i < count; ++i) metres[i] = (normalised[i] * 0.5f + 0.5f) * range + lo;
@@ -117,6 +130,16 @@ std::string ModelContract::toJson() const {
     d["clip_tau_m"] = clip_tau_m;
     d["depth"]["min_m"] = depth_min_m;
     d["depth"]["max_m"] = depth_max_m;
+    d["depth"]["normalisation"] = depthNormalisationContractName(depth_normalisation);
+    std::ostringstream formula;
+    formula.precision(17);
+    if (depth_normalisation == DepthNormalisation::kLog) {
+      formula << "y' = ((ln y - ln " << depth_min_m << ") / (ln " << depth_max_m << " - ln " << depth_min_m
+              << ") - 0.5) * 2";
+    } else {
+      formula << "y' = ((y - " << depth_min_m << ") / " << (depth_max_m - depth_min_m) << " - 0.5) * 2";
+    }
+    d["depth"]["formula"] = formula.str();
   } else {
     d["input"]["layout"] = {"r", "g", "b"};
   }

@@ -304,6 +304,16 @@ void validateOptions(const TrainOptions& o) {
   if (o.max_steps < 0) bad("max_steps must be >= 0");
   if (o.val_every < 0) bad("val_every must be >= 0");
   if (o.out.empty()) bad("no output model path (--out)");
+  o.photometric.check();
+  if (o.depth_range) o.depth_range->check("training options: --depth-range");
+  if (o.lr_schedule.warmup_steps < 0) bad("warm-up steps must be >= 0");
+}
+
+/// "[0.25, 10] m".
+std::string rangeText(const DepthRange& r) {
+  std::ostringstream s;
+  s << "[" << r.min_m << ", " << r.max_m << "] m";
+  return s.str();
 }
 
 std::string formatDuration(double s) {
@@ -379,6 +389,7 @@ struct Trainer::Impl {
   training::AugmentConfig aug;
   std::unique_ptr<WeightedIndexSampler> rs;
   int threads = 1;
+  LrSchedule schedule;              ///< opt.lr_schedule with its cosine horizon resolved
 
   // Bookkeeping, all in the checkpoint. Random streams need none: every one is keyed by (seed, epoch,
   // frame, draw), so the position (epoch, batch_in_epoch) is the whole RNG state.
@@ -431,6 +442,13 @@ nlohmann::json Trainer::Impl::fingerprint() const {
                  {"channels", contract.input_channels}}},
   };
   if (d.is_object() && d.contains("id")) f["dataset_id"] = d["id"];
+  // Keys only for settings away from their defaults, so checkpoints of earlier runs still resume.
+  if (!schedule.isConstant()) f["lr_schedule"] = schedule.toJson();
+  if (aug.photometric.enabled) f["photometric"] = aug.photometric.toJson();
+  if (opt.task == TrainTask::kDepth && aug.depth_range != DepthRange::paper()) {
+    f["depth_range"] = {{"min_m", aug.depth_range.min_m}, {"max_m", aug.depth_range.max_m},
+                        {"normalisation", depthNormalisationName(aug.depth_range.normalisation)}};
+  }
   return f;
 }
 
@@ -445,10 +463,12 @@ nlohmann::json Trainer::Impl::record(bool complete, double wall_s) const {
       {"optimizer", "adam"},
       {"lr", opt.lr},
       {"betas", {opt.beta1, opt.beta2}},
-      {"lr_schedule", "constant"},
+      {"lr_schedule", schedule.isConstant() ? nlohmann::json("constant") : schedule.toJson()},
       {"loss", opt.task == TrainTask::kDepth
-                   ? "L1 on normalised depth over pixels with finite ground truth in [1, 10] m"
+                   ? "L1 on " + std::string(depthNormalisationName(aug.depth_range.normalisation)) +
+                         "-normalised depth over pixels with finite ground truth in " + rangeText(aug.depth_range)
                    : "L1 on (pitch rad, roll rad, height m), mean over outputs and batch"},
+      {"photometric", aug.photometric.toJson()},
       {"flip_probability", opt.flip_probability},
       {"cda", aug.cda},
       {"resampling", static_cast<bool>(rs)},
@@ -547,14 +567,19 @@ ValResult Trainer::Impl::validate() {
   ValResult r;
   if (opt.task == TrainTask::kDepth) {
     if (pixels == 0) {
-      throw InputError("validation frames have no pixel with ground truth in [1, 10] m: nothing to select "
-                       "the model by (check the validation list)");
+      throw InputError("validation frames have no pixel with ground truth in " + rangeText(aug.depth_range) +
+                       ": nothing to select the model by (check the validation list)");
     }
     r.loss = sum / static_cast<double>(pixels);
-    r.metrics = {{"l1_normalised_depth", r.loss}, {"pixels", pixels},
-                 {"frames", data.val->size()},
-                 // L1 in normalised units times 4.5 m is the mean absolute error in metres.
-                 {"mae_m", r.loss * 0.5 * (kMaxDepthM - kMinDepthM)}};
+    r.metrics = {{"l1_normalised_depth", r.loss}, {"pixels", pixels}, {"frames", data.val->size()}};
+    const DepthRange& dr = aug.depth_range;
+    if (dr.normalisation == DepthNormalisation::kLinear) {
+      // L1 in normalised units times (max - min) / 2 is the mean absolute error in metres.
+      r.metrics["mae_m"] = r.loss * 0.5 * (dr.max_m - dr.min_m);
+    } else {
+      // Log normalisation: the same scaling gives the mean |ln d - ln g|.
+      r.metrics["mean_abs_log_error"] = r.loss * 0.5 * (std::log(dr.max_m) - std::log(dr.min_m));
+    }
   } else {
     r.pitch_deg = sums[0] / n * kRadToDeg;
     r.roll_deg = sums[1] / n * kRadToDeg;
@@ -599,6 +624,13 @@ double Trainer::Impl::trainStep(training::Batch& b, bool* skipped_step) {
     loss = (y - t).abs().mean();
   }
   loss.backward();
+  if (!schedule.isConstant()) {
+    // Step k = `step` (0-based; incremented by the caller afterwards).
+    const double lr = opt.lr * schedule.factor(step);
+    for (torch::optim::OptimizerParamGroup& g : adam->param_groups()) {
+      static_cast<torch::optim::AdamOptions&>(g.options()).lr(lr);
+    }
+  }
   adam->step();
   const double v = loss.item<double>();
   if (!std::isfinite(v)) {
@@ -692,6 +724,14 @@ void Trainer::Impl::loadCheckpoint() {
   spec.encoding = opt.task == TrainTask::kDepth ? contract.pose_encoding : PoseEncoding::kNone;
   spec.ceiling_m = contract.ceiling_m;
   spec.clip_tau_m = contract.clip_tau_m;
+  if (opt.task == TrainTask::kDepth) {
+    if (opt.depth_range && *opt.depth_range != contract.depthRange()) {
+      throw InputError("--resume: checkpoint '" + ckpt_path + "' trains depth " + contract.depthRange().describe() +
+                       ", not " + opt.depth_range->describe() + "; resume with the same --depth-range and "
+                       "--depth-normalisation (or none)");
+    }
+    aug.depth_range = contract.depthRange();
+  }
   const nlohmann::json want = fingerprint();
   const nlohmann::json have = st["fingerprint"];
   std::string diffs;
@@ -775,6 +815,13 @@ Trainer::Trainer(const TrainOptions& options, TrainingData data) : impl_(new Imp
   } else {
     s.aug.pda = s.opt.pose_pda;
   }
+  s.aug.photometric = s.opt.photometric;
+  {
+    std::int64_t planned = s.batchesPerEpoch() * s.opt.epochs;
+    if (s.opt.max_steps > 0) planned = std::min(planned, s.opt.max_steps);
+    s.schedule = s.opt.lr_schedule.resolved(planned);
+    s.schedule.check();
+  }
 
   if (s.opt.resume) {
     s.loadCheckpoint();
@@ -801,6 +848,10 @@ Trainer::Trainer(const TrainOptions& options, TrainingData data) : impl_(new Imp
     throw;
   }
   if (!tmp_dir.empty()) fs::remove_all(tmp_dir);
+  if (s.opt.task == TrainTask::kDepth) {
+    if (s.opt.depth_range) s.contract.setDepthRange(*s.opt.depth_range);
+    s.aug.depth_range = s.contract.depthRange();
+  }
   s.spec.width = s.contract.input_width;
   s.spec.height = s.contract.input_height;
   s.spec.encoding = s.opt.task == TrainTask::kDepth ? s.contract.pose_encoding : PoseEncoding::kNone;

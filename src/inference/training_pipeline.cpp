@@ -45,7 +45,8 @@ int inputsPerJob(const SampleJob& job, const AugmentConfig& aug) {
 
 namespace {
 
-void encodeView(const RgbdSample& view, TrainTask task, ModelInputBuilder& builder, int k, Batch* out) {
+void encodeView(const RgbdSample& view, TrainTask task, const DepthRange& range, ModelInputBuilder& builder,
+                int k, Batch* out) {
   const ModelInputSpec& spec = builder.spec();
   const std::size_t in_floats = builder.floatCount();
   const CameraPose* pose = encodingUsesPose(spec.encoding) ? &view.pose : nullptr;
@@ -68,8 +69,8 @@ void encodeView(const RgbdSample& view, TrainTask task, ModelInputBuilder& build
     const float* d = depth.ptr<float>(v);
     for (int u = 0; u < spec.width; ++u) {
       const std::size_t i = static_cast<std::size_t>(v) * spec.width + u;
-      if (isValidDepthTarget(d[u])) {
-        t[i] = static_cast<float>(normaliseDepth(d[u]));
+      if (range.isValidTarget(d[u])) {
+        t[i] = static_cast<float>(range.normalise(d[u]));
         m[i] = 1.0f;
         ++out->valid_pixels;
       } else {
@@ -103,7 +104,7 @@ void buildBatch(const SampleSource& source, const BatchJobs& jobs, const Augment
   for (const SampleJob& job : jobs) {
     RgbdSample s = source.load(job.index);
     if (!job.augment) {
-      encodeView(s, task, builder, k++, out);
+      encodeView(s, task, aug.depth_range, builder, k++, out);
       continue;
     }
     // Draw order per sample (fixed, so a key always gives the same views): flip (1 engine output),
@@ -112,12 +113,22 @@ void buildBatch(const SampleSource& source, const BatchJobs& jobs, const Augment
     std::mt19937_64 rng(job.rng_key);
     s = randomFlip(s, rng, aug.flip_probability);
     if (aug.cda) s = randomCropAugmentation(s, rng).sample;
-    encodeView(s, task, builder, k++, out);
+    // Photometric augmentation last, on each view's own copy (sensor noise and JPEG blocks belong to
+    // the final image, not to the image PDA warps).
+    auto photometric = [&](RgbdSample view, std::uint64_t view_index) {
+      if (aug.photometric.enabled) {
+        view.rgb = photometricAugment(view.rgb, aug.photometric,
+                                      streamKey(job.rng_key, kPhotometricStream, view_index));
+      }
+      return view;
+    };
+    PdaResult warped;
+    if (aug.pda) warped = randomPerspectiveAugmentation(s, rng, aug.pda_scale);
+    encodeView(photometric(s, 0), task, aug.depth_range, builder, k++, out);
     if (aug.pda) {
       // Joint scheme: the warped view beside its original. Its pose (and so its CPP map) is the
       // rotated one, g' = R^T g (PdaResult::sample.pose).
-      const PdaResult warped = randomPerspectiveAugmentation(s, rng, aug.pda_scale);
-      encodeView(warped.sample, task, builder, k++, out);
+      encodeView(photometric(warped.sample, 1), task, aug.depth_range, builder, k++, out);
     }
   }
 }

@@ -16,7 +16,9 @@
 #include <thread>
 #include <vector>
 
+#include "pose_aware_depth/core/depth_normalisation.h"
 #include "pose_aware_depth/core/model_input.h"
+#include "pose_aware_depth/core/photometric_augmentation.h"
 #include "pose_aware_depth/inference/trainer.h"
 
 namespace pose_aware_depth {
@@ -28,7 +30,7 @@ std::uint64_t mix64(std::uint64_t x);
 std::uint64_t streamKey(std::uint64_t seed, std::uint64_t purpose, std::uint64_t a, std::uint64_t b = 0,
                         std::uint64_t c = 0);
 
-enum Purpose : std::uint64_t { kOrderStream = 1, kResampleStream = 2, kSampleStream = 3 };
+enum Purpose : std::uint64_t { kOrderStream = 1, kResampleStream = 2, kSampleStream = 3, kPhotometricStream = 4 };
 
 /// Fisher-Yates permutation of 0..n-1 with indexDraw (portable, unlike std::shuffle).
 std::vector<std::size_t> shuffledOrder(std::size_t n, std::mt19937_64& rng);
@@ -45,6 +47,11 @@ struct AugmentConfig {
   bool cda = false;
   bool pda = false;            ///< joint: the original and the warped view both enter the batch
   double pda_scale = 0.1;
+  /// Colour-only, per model input (each PDA view on its own), keyed by the job's key and the view;
+  /// its own stream, so switching it never changes the geometric draws.
+  PhotometricOptions photometric;
+  /// Depth targets: valid range and normalisation (the model contract's).
+  DepthRange depth_range;
 };
 
 /// One batch, ready for the optimiser. Depth: target/mask count x H x W (target normalised, 0 where

@@ -107,3 +107,64 @@ TEST(DepthNormalisation, BadImagesAreInputErrors) {
   expectError([] { pad::depthTargetMask(cv::Mat(2, 2, CV_16UC1, cv::Scalar(1))); },
               "depth image for the target mask has type CV_16UC1");
 }
+
+// ---- DepthRange: the contract's range and normalisation (robot models: [0.25, 10] m, log) ----
+
+TEST(DepthRange, PaperRangeEqualsTheFreeFunctionsBitForBit) {
+  const pad::DepthRange r = pad::DepthRange::paper();
+  for (double y = 0.2; y <= 12.0; y += 0.0371) {
+    EXPECT_EQ(r.normalise(y), pad::normaliseDepth(y)) << y;
+    EXPECT_EQ(r.isValidTarget(y), pad::isValidDepthTarget(y)) << y;
+  }
+  for (double yn = -1.2; yn <= 1.2; yn += 0.013) EXPECT_EQ(r.denormalise(yn), pad::denormaliseDepth(yn)) << yn;
+}
+
+TEST(DepthRange, LogNormalisationEndpointsAndRoundTrip) {
+  const pad::DepthRange r = pad::DepthRange::robot();
+  EXPECT_EQ(r.min_m, 0.25);
+  EXPECT_EQ(r.max_m, 10.0);
+  EXPECT_EQ(r.normalisation, pad::DepthNormalisation::kLog);
+  EXPECT_NEAR(r.normalise(0.25), -1.0, 1e-15);
+  EXPECT_NEAR(r.normalise(10.0), 1.0, 1e-15);
+  // The geometric mean sqrt(0.25 * 10) = 1.581 m is the middle of the output range.
+  EXPECT_NEAR(r.normalise(std::sqrt(2.5)), 0.0, 1e-15);
+  // Hand value: 1 m -> (ln 4 / ln 40 - 0.5) * 2 = -0.248392...
+  EXPECT_NEAR(r.normalise(1.0), (std::log(4.0) / std::log(40.0) - 0.5) * 2.0, 1e-15);
+  EXPECT_NEAR(r.normalise(1.0), -0.2483916, 1e-7);
+  double worst = 0.0;
+  for (double y = 0.2; y <= 12.0; y += 0.0137) {
+    worst = std::max(worst, std::abs(r.denormalise(r.normalise(y)) - y) / y);
+  }
+  EXPECT_LT(worst, 1e-14);  // measured: a few ulp (exp / log)
+  EXPECT_TRUE(r.isValidTarget(0.25));
+  EXPECT_TRUE(r.isValidTarget(10.0));
+  EXPECT_FALSE(r.isValidTarget(0.2499));
+  EXPECT_FALSE(r.isValidTarget(NAN));
+  EXPECT_TRUE(std::isnan(r.normalise(NAN)));
+  // Relative error: equal ratios give equal normalised distances anywhere in the range.
+  EXPECT_NEAR(r.normalise(0.33) - r.normalise(0.3), r.normalise(8.8) - r.normalise(8.0), 1e-14);
+}
+
+TEST(DepthRange, ParseAndErrors) {
+  const pad::DepthRange r = pad::parseDepthRangeText("0.25,10", pad::DepthNormalisation::kLog, "--depth-range");
+  EXPECT_EQ(r, pad::DepthRange::robot());
+  EXPECT_EQ(pad::parseDepthNormalisation("log_to_tanh_range"), pad::DepthNormalisation::kLog);
+  EXPECT_EQ(pad::parseDepthNormalisation("linear"), pad::DepthNormalisation::kLinear);
+  EXPECT_STREQ(pad::depthNormalisationContractName(pad::DepthNormalisation::kLinear), "linear_to_tanh_range");
+  EXPECT_EQ(r.describe(), "[0.25, 10] m, log");
+  auto error = [](const std::string& text) {
+    try {
+      pad::parseDepthRangeText(text, pad::DepthNormalisation::kLinear, "--depth-range");
+    } catch (const pad::InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(error("0.25").find("is not MIN,MAX in metres"), std::string::npos);
+  EXPECT_NE(error("a,10").find("is not MIN,MAX"), std::string::npos);
+  EXPECT_NE(error("0.25,10x").find("is not MIN,MAX"), std::string::npos);
+  EXPECT_NE(error("0,10").find("0 < min < max"), std::string::npos);
+  EXPECT_NE(error("5,2").find("0 < min < max"), std::string::npos);
+  EXPECT_NE(error("1,inf").find("0 < min < max"), std::string::npos);
+  EXPECT_THROW(pad::parseDepthNormalisation("sqrt"), pad::InputError);
+}

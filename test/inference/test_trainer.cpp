@@ -381,6 +381,129 @@ TEST_F(TrainerTest, JointPdaBatchHoldsOriginalAndWarpedView) {
   for (double l : r.step_losses) EXPECT_TRUE(std::isfinite(l));
 }
 
+// Photometric augmentation is colour-only: with it on, depth targets, masks and the CPP channel of
+// both PDA views are bit-identical to a run without it, the RGB channels are not, and a key always
+// gives the same batch.
+TEST_F(TrainerTest, PhotometricAugmentationChangesOnlyColour) {
+  InMemorySamples src(train_);
+  ModelInputSpec spec;
+  spec.width = 32;
+  spec.height = 24;
+  spec.encoding = PoseEncoding::kCpp;
+  training::AugmentConfig plain;
+  plain.pda = true;
+  training::AugmentConfig photo = plain;
+  photo.photometric.setOperations("all");
+  photo.photometric.p_colour = 1.0;  // so every view surely changes colour
+  const training::BatchJobs jobs = {{1, 77, true}, {5, 78, true}, {9, 79, true}};
+  ModelInputBuilder builder(spec);
+  training::Batch a, b, c;
+  training::buildBatch(src, jobs, plain, TrainTask::kDepth, builder, &a);
+  training::buildBatch(src, jobs, photo, TrainTask::kDepth, builder, &b);
+  training::buildBatch(src, jobs, photo, TrainTask::kDepth, builder, &c);
+  ASSERT_EQ(a.count, 6);
+  EXPECT_EQ(a.target, b.target);
+  EXPECT_EQ(a.mask, b.mask);
+  EXPECT_EQ(a.valid_pixels, b.valid_pixels);
+  EXPECT_EQ(b.input, c.input);
+  const std::size_t plane = 32 * 24, per = builder.floatCount();
+  for (int k = 0; k < a.count; ++k) {
+    const auto a0 = a.input.begin() + k * per, b0 = b.input.begin() + k * per;
+    EXPECT_TRUE(std::equal(a0 + 3 * plane, a0 + 4 * plane, b0 + 3 * plane)) << "CPP channel of input " << k;
+    EXPECT_FALSE(std::equal(a0, a0 + 3 * plane, b0)) << "RGB of input " << k;
+  }
+  // Pose regressor targets stay exact as well.
+  training::AugmentConfig pose_plain, pose_photo;
+  pose_photo.photometric.setOperations("all");
+  ModelInputSpec rgb_spec = spec;
+  rgb_spec.encoding = PoseEncoding::kNone;
+  ModelInputBuilder rgb_builder(rgb_spec);
+  training::buildBatch(src, jobs, pose_plain, TrainTask::kPose, rgb_builder, &a);
+  training::buildBatch(src, jobs, pose_photo, TrainTask::kPose, rgb_builder, &b);
+  EXPECT_EQ(a.target, b.target);
+}
+
+// The robot range: targets are log-normalised over [0.25, 10] m (hand-checked on one pixel), the
+// contract records range, normalisation and the learning-rate schedule, and the predictor turns the
+// output back into metres inside the range.
+TEST_F(TrainerTest, RobotDepthRangeAndCosineScheduleAreRecorded) {
+  InMemorySamples src(train_);
+  ModelInputSpec spec;
+  spec.width = 32;
+  spec.height = 24;
+  training::AugmentConfig aug;
+  aug.depth_range = DepthRange::robot();
+  const training::BatchJobs jobs = {{3, 0, false}};
+  ModelInputBuilder builder(spec);
+  training::Batch batch;
+  training::buildBatch(src, jobs, aug, TrainTask::kDepth, builder, &batch);
+  const cv::Mat d = depthToModel(train_[3].depth, builder.geometry(), 32, 24);
+  std::int64_t valid = 0, checked = 0;
+  for (int i = 0; i < 32 * 24; ++i) {
+    const float z = d.ptr<float>(0)[i];
+    const bool in = std::isfinite(z) && z >= 0.25f && z <= 10.0f;
+    valid += in;
+    if (in) {
+      ++checked;
+      EXPECT_NEAR(batch.target[i], (std::log(z / 0.25) / std::log(40.0) - 0.5) * 2.0, 1e-6);
+    }
+    EXPECT_EQ(batch.mask[i] == 1.0f, in);
+  }
+  EXPECT_EQ(batch.valid_pixels, valid);
+  EXPECT_GT(checked, 0);
+
+  TrainOptions o = tinyOptions(TrainMode::kCpp, "robot.pt");
+  o.depth_range = DepthRange::robot();
+  o.lr_schedule.kind = LrScheduleKind::kCosine;
+  o.lr_schedule.warmup_steps = 1;
+  o.photometric.setOperations("colour,noise");
+  o.max_steps = 4;
+  const TrainReport r = Trainer(o, memoryData()).run();
+  EXPECT_EQ(r.steps, 4);
+  EXPECT_EQ(r.record["options"]["lr_schedule"]["kind"], "cosine");
+  EXPECT_EQ(r.record["options"]["lr_schedule"]["total_steps"], 4);  // the planned steps
+  EXPECT_EQ(r.record["options"]["photometric"]["enabled"], true);
+  EXPECT_EQ(r.record["options"]["photometric"]["probability"]["jpeg"], 0.0);
+  EXPECT_TRUE(r.best_val_loss > 0 && std::isfinite(r.best_val_loss));
+  DepthPredictor p(o.out);
+  EXPECT_EQ(p.contract().depth_min_m, 0.25);
+  EXPECT_EQ(p.contract().depth_normalisation, DepthNormalisation::kLog);
+  EXPECT_EQ(p.contract().document["depth"]["normalisation"], "log_to_tanh_range");
+  // tanh output in (-1, 1) -> metres strictly inside [0.25, 10].
+  const float out[3] = {-1.0f, 0.0f, 1.0f};
+  float m[3];
+  p.contract().denormalise(out, 3, m);
+  EXPECT_NEAR(m[0], 0.25, 1e-6);
+  EXPECT_NEAR(m[1], std::sqrt(2.5), 1e-6);
+  EXPECT_NEAR(m[2], 10.0, 1e-5);
+
+  // Resuming with another range, or another schedule, is refused with the reason.
+  TrainOptions again = o;
+  again.resume = true;
+  again.max_steps = 6;
+  again.lr_schedule.total_steps = 4;  // keep the horizon: resumes
+  again.depth_range = DepthRange::paper();
+  try {
+    Trainer t(again, memoryData());
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("trains depth [0.25, 10] m, log"), std::string::npos) << e.what();
+  }
+  again.depth_range.reset();
+  again.lr_schedule.kind = LrScheduleKind::kStep;
+  again.lr_schedule.step_every = 2;
+  try {
+    Trainer t(again, memoryData());
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("lr_schedule"), std::string::npos) << e.what();
+  }
+  again.lr_schedule = o.lr_schedule;
+  again.lr_schedule.total_steps = 4;
+  const TrainReport r2 = Trainer(again, memoryData()).run();
+  EXPECT_EQ(r2.steps, 6);
+}
+
 // Batch content depends only on the jobs: identical for any worker count and queue depth.
 TEST_F(TrainerTest, PipelineIsIndependentOfWorkers) {
   InMemorySamples src(train_);

@@ -4,9 +4,10 @@
 //
 // Per image: prediction d and ground truth g, both CV_32FC1 in metres at the ground truth's own
 // resolution (resize the prediction back first), ground truth NaN where invalid.
-//   valid pixel    : isValidDepthTarget(g) (depth_normalisation.h): g finite and within
-//                    [kMinDepthM, kMaxDepthM] = [1, 10] m, ends included (the training range; depth
-//                    outside it cannot be predicted, so it is not scored).
+//   valid pixel    : g finite and within the evaluated range [min, max], ends included; by default
+//                    [kMinDepthM, kMaxDepthM] = [1, 10] m (isValidDepthTarget, the paper's training
+//                    range); `padepth eval --depth-range` scores another one (e.g. a model's own
+//                    [0.25, 10] m, or its near range 0.25-1 m on its own).
 //   covered pixel  : a valid pixel whose d is finite AND > 0. Non-finite predictions are uncovered
 //                    (CONVENTIONS.md); so are non-positive finite ones, because ln d and d / g are
 //                    undefined or meaningless for them (a de-normalised model output is >= 1 m, so
@@ -87,6 +88,8 @@ struct DepthMetricsBin {
 };
 
 struct DepthMetricsResult {
+  double depth_min_m = 1.0;   ///< the evaluated range, m (the accumulator's)
+  double depth_max_m = 10.0;
   DepthMetricsGroup overall;
   /// Bins that received at least one frame (used or skipped), ascending bin index.
   std::vector<DepthMetricsBin> pitch_bins;
@@ -96,7 +99,7 @@ struct DepthMetricsResult {
   const std::vector<DepthMetricsBin>& bins(PoseAxis axis) const;
 
   /// Labelled JSON:
-  /// { "depth_range_m": [1, 10], "headline": "pooled",
+  /// { "depth_range_m": [min, max] (the evaluated range), "headline": "pooled",
   ///   "pooled": {"abs_rel", "sq_rel", "rmse" (m), "rms_log", "delta1", "delta2", "delta3"},
   ///   "per_image_mean": {same keys}, "coverage", "valid_pixels", "covered_pixels",
   ///   "frames_used", "frames_skipped", "frames_without_coverage", "frames_in_per_image_mean",
@@ -146,7 +149,10 @@ struct GroupSums {
 
 class DepthMetricsAccumulator {
  public:
+  /// Scores ground truth in [1, 10] m (isValidDepthTarget).
   DepthMetricsAccumulator() = default;
+  /// Scores ground truth in [min_m, max_m] m. Throws InputError unless 0 < min_m < max_m (finite).
+  DepthMetricsAccumulator(double min_m, double max_m);
 
   /// Adds one frame. prediction and ground_truth: CV_32FC1, metres, same size, non-empty;
   /// true_pose: the frame's true pitch, roll (rad) and height (m), finite, used only for binning.
@@ -155,7 +161,8 @@ class DepthMetricsAccumulator {
   void addFrame(const cv::Mat& prediction, const cv::Mat& ground_truth, const CameraPose& true_pose);
 
   /// Adds another accumulator's frames: afterwards this equals one accumulator fed both frame sets
-  /// (up to the summation rounding described above). `other` may be *this.
+  /// (up to the summation rounding described above). `other` may be *this. Throws InputError when
+  /// the two score different depth ranges.
   void merge(const DepthMetricsAccumulator& other);
 
   /// Frames seen so far (used + skipped).
@@ -164,6 +171,8 @@ class DepthMetricsAccumulator {
   DepthMetricsResult result() const;
 
  private:
+  double min_m_ = 1.0;   ///< evaluated range, m
+  double max_m_ = 10.0;
   depth_metrics_detail::GroupSums overall_;
   std::map<int, depth_metrics_detail::GroupSums> pitch_, roll_, height_;
 };

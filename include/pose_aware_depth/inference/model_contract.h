@@ -5,7 +5,9 @@
 //
 // Depth models: input N x C x H x W float, RGB in [-1, 1] (channel order r, g, b) followed by the pose
 // channels of `pose_encoding`; output N x 1 x H x W normalised depth in [-1, 1] (tanh), metres via
-// CONVENTIONS.md's y = (y' / 2 + 0.5) * 9 + 1 over [depth_min_m, depth_max_m].
+// the contract's depth range and normalisation ("depth": {"min_m", "max_m", "normalisation"}):
+// "linear_to_tanh_range" (the default when absent; CONVENTIONS.md's y = (y' / 2 + 0.5) * 9 + 1 for
+// [1, 10] m) or "log_to_tanh_range" (the robot models, [0.25, 10] m; depth_normalisation.h).
 // Pose models: input N x 3 x H x W RGB in [-1, 1]; output N x 3 = (pitch rad, roll rad, height m).
 #include <cstddef>
 #include <string>
@@ -13,6 +15,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "pose_aware_depth/core/depth_normalisation.h"
 #include "pose_aware_depth/core/model_input.h"
 #include "pose_aware_depth/core/pose_encoding.h"
 
@@ -34,6 +37,7 @@ struct ModelContract {
   double clip_tau_m = 20.0;       ///< CPP-Clip tau, m
   double depth_min_m = 1.0;       ///< range of the normalised output
   double depth_max_m = 10.0;
+  DepthNormalisation depth_normalisation = DepthNormalisation::kLinear;
   /// The whole JSON document as read (architecture details, training record, validation metrics,
   /// project version...). Fields above are parsed from it; unknown keys are kept for round trips.
   nlohmann::json document;
@@ -46,10 +50,18 @@ struct ModelContract {
 
   bool isDepth() const { return kind == ModelKind::kDepth; }
 
-  /// Normalised network output (model size, count floats) to metres:
+  /// Normalised network output (model size, count floats) to metres: linear
   /// y = (y' / 2 + 0.5) * (depth_max_m - depth_min_m) + depth_min_m (CONVENTIONS.md with the
-  /// contract's range). The one copy of this formula for the predictor and the tools.
+  /// contract's range, in float as before), or log (DepthRange::denormalise). The one copy of this
+  /// for the predictor and the tools.
   void denormalise(const float* normalised, std::size_t count, float* metres) const;
+  /// The range and normalisation as one value (depth_normalisation.h).
+  DepthRange depthRange() const { return {depth_min_m, depth_max_m, depth_normalisation}; }
+  void setDepthRange(const DepthRange& r) {
+    depth_min_m = r.min_m;
+    depth_max_m = r.max_m;
+    depth_normalisation = r.normalisation;
+  }
   /// The preprocessing this depth model needs (size, encoding, C, tau) for ModelInputBuilder.
   ModelInputSpec inputSpec() const;
   bool usesRgb() const { return encodingUsesRgb(pose_encoding); }

@@ -3,9 +3,14 @@
 // module that follows the model contract (model_contract.h) on RGB-D frames, as in "Camera Pose
 // Matters" (Zhao, Kong, Fowlkes, CVPR 2021):
 //   - depth: L1 on normalised depth (depth_normalisation.h) over pixels whose ground truth is finite
-//     and in [1, 10] m, pooled over the batch; pose (train-pose): L1 on (pitch rad, roll rad, height m)
+//     and in the model's depth range, pooled over the batch; the range and normalisation are the
+//     contract's: [1, 10] m linear (the paper's) unless TrainOptions::depth_range sets another one
+//     (the robot models: [0.25, 10] m, log). Pose (train-pose): L1 on (pitch rad, roll rad, height m)
 //     averaged over the batch and the three outputs;
-//   - Adam, lr 1e-3, betas (0.5, 0.999), constant learning rate;
+//   - Adam, lr 1e-3, betas (0.5, 0.999), constant learning rate by default; optionally a schedule
+//     (learning_rate_schedule.h: cosine or step decay, optional warm-up), recorded in the contract;
+//   - optional photometric augmentation (photometric_augmentation.h), colour only, after the
+//     geometric ones, on each model input, keyed by the frame's augmentation key;
 //   - random horizontal flip (flip_augmentation.h: image, depth, intrinsics, roll), then per mode CDA
 //     (crop_augmentation.h) or PDA (perspective_augmentation.h, scale 0.1 rad by default). PDA uses the
 //     paper's joint scheme: every frame of a batch enters it twice, as the (flipped) original and as its
@@ -40,7 +45,12 @@
 
 #include <nlohmann/json.hpp>
 
+#include <optional>
+
 #include "pose_aware_depth/core/camera_pose.h"
+#include "pose_aware_depth/core/depth_normalisation.h"
+#include "pose_aware_depth/core/learning_rate_schedule.h"
+#include "pose_aware_depth/core/photometric_augmentation.h"
 #include "pose_aware_depth/core/pose_encoding.h"
 #include "pose_aware_depth/core/rgbd_sample.h"
 #include "pose_aware_depth/inference/model_contract.h"
@@ -172,6 +182,14 @@ struct TrainOptions {
   std::string out;             ///< best model; the checkpoint is out + ".ckpt"
   bool resume = false;         ///< continue from out + ".ckpt" (InputError if absent or different)
   bool progress = false;       ///< progress bar on stderr (loss, samples/s, ETA)
+  /// Learning rate of step k: lr * lr_schedule.factor(k); a cosine horizon of 0 becomes the planned
+  /// steps (max_steps, else epochs x batches per epoch), fixed in the checkpoint.
+  LrSchedule lr_schedule;
+  /// Colour-only training augmentation (off by default).
+  PhotometricOptions photometric;
+  /// Depth task: the model's range and normalisation, written into its contract. Unset: the initial
+  /// model's (make_models.py: [1, 10] m linear), or on --resume the checkpoint's (must agree if set).
+  std::optional<DepthRange> depth_range;
 };
 
 /// Handed to the stop callback after every optimiser step.

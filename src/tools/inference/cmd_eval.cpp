@@ -185,7 +185,7 @@ struct Baseline {
 };
 
 Baseline averageDepthMap(const DatasetReader& reader, const std::vector<std::size_t>& rows, const ModelInputSpec& spec,
-                         const std::string& list_path) {
+                         const DepthRange& range, const std::string& list_path) {
   cv::Mat sum(spec.height, spec.width, CV_64FC1, cv::Scalar(0.0));
   cv::Mat count(spec.height, spec.width, CV_64FC1, cv::Scalar(0.0));
   for (std::size_t row : rows) {
@@ -197,7 +197,7 @@ Baseline averageDepthMap(const DatasetReader& reader, const std::vector<std::siz
       double* sp = sum.ptr<double>(v);
       double* cp = count.ptr<double>(v);
       for (int u = 0; u < d.cols; ++u) {
-        if (isValidDepthTarget(dp[u])) {
+        if (range.isValidTarget(dp[u])) {
           sp[u] += dp[u];
           cp[u] += 1.0;
         }
@@ -244,6 +244,9 @@ std::string fileName(const std::string& path) { return fs::path(path).filename()
 
 struct EvalRun {
   std::string model_path;
+  double depth_min_m = 1.0;          // the scored ground-truth range, m
+  double depth_max_m = 10.0;
+  std::string depth_range_source;    // "contract" | "--depth-range"
   std::string data_dir;
   std::string list_path;
   std::string dataset_id;
@@ -260,6 +263,12 @@ struct EvalRun {
   // Pose regressor errors against the truth (predicted source only): sums of |error|.
   double pose_err_pitch = 0.0, pose_err_roll = 0.0, pose_err_height = 0.0;
 };
+
+std::string fmtRange(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
 
 std::string markdownReport(const EvalRun& run, const ModelContract& contract, const DepthMetricsResult& r,
                            const Baseline* baseline, const DepthMetricsResult* br,
@@ -297,8 +306,10 @@ std::string markdownReport(const EvalRun& run, const ModelContract& contract, co
   if (!contract.usesPose()) o << "  (this model takes no pose: the pose source does not change its output)\n";
   o << "- breakdown: by the TRUE " << poseAxisName(run.axis) << " (bins of "
     << (run.axis == PoseAxis::kPitch ? "10 deg" : run.axis == PoseAxis::kRoll ? "5 deg" : "0.1 m") << ")\n";
-  o << "- evaluated: ground truth finite and within [1, 10] m at its own resolution; depth outside that "
-       "range cannot be predicted and is not scored\n\n";
+  o << "- evaluated: ground truth finite and within [" << fmtRange(run.depth_min_m) << ", "
+    << fmtRange(run.depth_max_m) << "] m (" << (run.depth_range_source == "contract" ? "the model's range" : "--depth-range")
+    << ") at its own resolution; the model predicts " << contract.depthRange().describe()
+    << "; depth outside the evaluated range is not scored\n\n";
 
   o << "## Metrics\n\nPooled = over all scored pixels of the test set (the headline, as in the paper); "
        "per-image mean = each frame's metric, then the mean over frames.\n\n";
@@ -402,14 +413,19 @@ int runEval(const std::vector<std::string>& args) {
       .flag("no-baseline", "blind models: skip the average-depth-map baseline (no --baseline-list needed)")
       .option("threads", "N", "LibTorch intra-op threads (0: one per core)", "0")
       .option("batch", "N", "frames per forward pass", "8")
+      .option("depth-range", "MIN,MAX",
+              "score ground truth in [MIN, MAX] m (default: the model contract's range, [1, 10] m for the paper's "
+              "models, [0.25, 10] m for the robot models); e.g. 1,10 to compare with the paper's tables, 0.25,1 "
+              "for the near range on its own")
       .flag("quiet", "no progress line on stderr");
   p.epilog(
-      "Metrics (CONVENTIONS.md): on pixels whose ground truth is finite and within [1, 10] m, at the ground\n"
+      "Metrics (CONVENTIONS.md): on pixels whose ground truth is finite and within the evaluated range (the\n"
+      "model's own, or --depth-range; the JSON's metrics.depth_range_m and depth_range say which), at the ground\n"
       "truth's resolution (predictions are resized back; NaN outside the model's centre crop). Non-finite\n"
       "predictions lower the coverage and are not scored; frames without a valid pixel are skipped and\n"
       "counted. Pooled over all pixels is the headline (as in the paper); per-image means are reported beside.\n"
       "Breakdowns always bin by the TRUE pose (frames.csv), also with noisy or predicted poses.\n"
-      "Depth outside [1, 10] m cannot be predicted by these models.\n\n"
+      "Depth outside the model's range cannot be predicted by it.\n\n"
       "Blind models (pose encoding blind) are compared with the average-depth-map baseline: the per-pixel\n"
       "mean of the training frames' valid depth (--baseline-list, from --baseline-data or --data) at the model's\n"
       "input size, scored on the same test frames like a prediction.\n\n"
@@ -496,6 +512,19 @@ int runEval(const std::vector<std::string>& args) {
               << "noise / pose source do not change its output\n";
   }
   run.threads = setTorchThreads(threads_flag);
+  run.depth_min_m = contract.depth_min_m;
+  run.depth_max_m = contract.depth_max_m;
+  run.depth_range_source = "contract";
+  if (p.isSet("depth-range")) {
+    try {
+      const DepthRange r = parseDepthRangeText(p.str("depth-range"), DepthNormalisation::kLinear, "--depth-range");
+      run.depth_min_m = r.min_m;
+      run.depth_max_m = r.max_m;
+    } catch (const InputError& e) {
+      throw cli::UsageError(e.what());
+    }
+    run.depth_range_source = "--depth-range";
+  }
 
   const std::shared_ptr<const DatasetReader> reader = openDataset(run.data_dir, "data");
   run.dataset_id = datasetIdFromMeta(reader->meta());
@@ -550,7 +579,7 @@ int runEval(const std::vector<std::string>& args) {
       }
     }
     const std::vector<std::size_t> brows = listedRows(*breader, bids, blist);
-    baseline.reset(new Baseline(averageDepthMap(*breader, brows, spec, blist)));
+    baseline.reset(new Baseline(averageDepthMap(*breader, brows, spec, contract.depthRange(), blist)));
     baseline->data_dir = bdir;
   }
 
@@ -560,7 +589,7 @@ int runEval(const std::vector<std::string>& args) {
   const std::size_t per_sample = builder.floatCount();
   const std::size_t out_per_sample = static_cast<std::size_t>(spec.width) * spec.height;
   std::vector<float> input(per_sample * run.batch), output(out_per_sample * run.batch);
-  DepthMetricsAccumulator acc, base_acc;
+  DepthMetricsAccumulator acc(run.depth_min_m, run.depth_max_m), base_acc(run.depth_min_m, run.depth_max_m);
   json frames_json = json::array();
   const bool progress = !p.on("quiet") && isatty(2);
 
@@ -599,7 +628,7 @@ int runEval(const std::vector<std::string>& args) {
       const cv::Mat depth = depthToSource(model_depth, geometry[i]);
       // Binning by the TRUE pose, whatever the model was given.
       acc.addFrame(depth, chunk[i].depth, rec.pose);
-      DepthMetricsAccumulator one;
+      DepthMetricsAccumulator one(run.depth_min_m, run.depth_max_m);
       one.addFrame(depth, chunk[i].depth, rec.pose);
       const DepthMetricsGroup g = one.result().overall;
       json fj = {{"id", rec.id},
@@ -614,7 +643,7 @@ int runEval(const std::vector<std::string>& args) {
       if (baseline) {
         const cv::Mat bdepth = depthToSource(baseline->mean_depth, geometry[i]);
         base_acc.addFrame(bdepth, chunk[i].depth, rec.pose);
-        DepthMetricsAccumulator bone;
+        DepthMetricsAccumulator bone(run.depth_min_m, run.depth_max_m);
         bone.addFrame(bdepth, chunk[i].depth, rec.pose);
         fj["baseline_metrics"] = depthErrorMetricsToJson(bone.result().overall.pooled);
       }
@@ -678,10 +707,14 @@ int runEval(const std::vector<std::string>& args) {
                    {"valid_pixels", result.overall.valid_pixels},
                    {"covered_pixels", result.overall.covered_pixels}};
   out["metrics"] = result.toJson();
+  out["depth_range"] = {{"evaluated_m", {run.depth_min_m, run.depth_max_m}},
+                        {"source", run.depth_range_source},
+                        {"model_m", {contract.depth_min_m, contract.depth_max_m}},
+                        {"model_normalisation", depthNormalisationName(contract.depth_normalisation)}};
   if (baseline) {
     out["baseline"] = {{"kind", "average_depth_map"},
-                       {"description", "per-pixel mean of the training frames' valid depth (finite, in [1, 10] m) "
-                                       "at the model's input size, resized back to each test frame"},
+                       {"description", "per-pixel mean of the training frames' valid depth (finite, in the model's "
+                                       "range) at the model's input size, resized back to each test frame"},
                        {"data", baseline->data_dir},
                        {"list", baseline->list_path},
                        {"training_frames", baseline->frames},

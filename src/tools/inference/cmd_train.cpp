@@ -11,8 +11,9 @@ namespace pose_aware_depth {
 namespace {
 
 int runTrain(const std::vector<std::string>& args) {
-  cli::ArgParser p("train", "Train a depth model: L1 on normalised depth in [1, 10] m, Adam, random flip, "
-                            "and the mode's augmentation; the best model by validation loss is saved.");
+  cli::ArgParser p("train", "Train a depth model: L1 on normalised depth over the model's depth range "
+                            "([1, 10] m linear unless --depth-range), Adam, random flip, and the mode's "
+                            "augmentation; the best model by validation loss is saved.");
   std::string modes;
   for (const std::string& m : trainModeNames()) modes += (modes.empty() ? "" : "|") + m;
   p.option("mode", modes,
@@ -21,12 +22,22 @@ int runTrain(const std::vector<std::string>& args) {
            "blind: CPP map alone",
            "", true)
       .option("arch", "unet|compact", "make the initial model with scripts/make_models.py (instead of --init)")
-      .option("poolings", "N", "2x2 poolings of the UNet (with --arch; sides must divide by 2^N)", "3");
+      .option("poolings", "N", "2x2 poolings of the UNet (with --arch; sides must divide by 2^N)", "3")
+      .option("depth-range", "MIN,MAX",
+              "depth range of the model in metres, written into its contract (default: the initial model's, "
+              "[1, 10] m for --arch; the robot models: 0.25,10 with --depth-normalisation log)")
+      .option("depth-normalisation", "linear|log",
+              "how depth maps to the output [-1, 1] over the range (with --depth-range): linear "
+              "y' = ((y - min) / (max - min) - 0.5) * 2, or log y' = ((ln y - ln min) / (ln max - ln min) "
+              "- 0.5) * 2 (relative error, most resolution near the camera)",
+              "linear");
   train_cli::addCommonFlags(p);
   p.epilog(
       "PDA (modes pda, both) uses the paper's joint scheme: each frame of a batch enters it as the\n"
       "flipped original and as its warped view, so a batch of B frames holds 2B inputs.\n"
-      "Depth beyond [1, 10] m cannot be predicted (it is left out of the loss).\n"
+      "Depth outside the model's range cannot be predicted (it is left out of the loss). Models made with\n"
+      "--arch train [1, 10] m, linear (the paper's); the robot models (scripts/train_robot_models.sh) train\n"
+      "--depth-range 0.25,10 --depth-normalisation log (docs/TRAINING.md).\n"
       "Ctrl-C (or SIGTERM) writes the checkpoint and exits with 130 (143); --resume continues it.\n"
       "On a busy shared CPU, OMP_WAIT_POLICY=PASSIVE in the environment avoids OpenMP spin-wait stalls\n"
       "with --threads 2 (measured 5.7 -> 2.0 s per step at load 7-8 on 2 cores; same weights).\n\n"
@@ -52,6 +63,17 @@ int runTrain(const std::vector<std::string>& args) {
     }
   }
   o.model.poolings = train_cli::positive(p, "poolings", 1);
+  if (p.isSet("depth-range")) {
+    DepthNormalisation n;
+    try {
+      n = parseDepthNormalisation(p.str("depth-normalisation"));
+      o.depth_range = parseDepthRangeText(p.str("depth-range"), n, "--depth-range");
+    } catch (const InputError& e) {
+      throw cli::UsageError(e.what());
+    }
+  } else if (p.isSet("depth-normalisation")) {
+    throw cli::UsageError("--depth-normalisation needs --depth-range MIN,MAX");
+  }
   const int div = 1 << o.model.poolings;
   if (has_arch && (o.model.width % div || o.model.height % div)) {
     throw cli::UsageError("--width and --height must divide by 2^poolings = " + std::to_string(div));

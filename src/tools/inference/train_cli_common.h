@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "cli.h"
+#include "pose_aware_depth/core/error.h"
 #include "pose_aware_depth/inference/trainer.h"
 
 namespace pose_aware_depth {
@@ -53,6 +54,20 @@ inline void addCommonFlags(cli::ArgParser& p) {
       .option("max-steps", "N", "stop after N optimiser steps in all (0: no limit)", "0")
       .option("val-every", "N", "validate every N steps (0: after every epoch)", "0")
       .option("python", "EXE", "interpreter for scripts/make_models.py (with --arch)", "/usr/bin/python3")
+      .option("lr-schedule", "constant|cosine|step",
+              "learning-rate schedule (recorded in the contract): constant as the paper; cosine decay to "
+              "lr x --lr-min-factor over --lr-steps; step: x --lr-gamma every --lr-step-every steps",
+              "constant")
+      .option("warmup-steps", "N", "linear warm-up from lr / N to lr over the first N steps (any schedule)", "0")
+      .option("lr-steps", "N", "cosine horizon in steps (0: the planned steps, --max-steps or epochs)", "0")
+      .option("lr-min-factor", "X", "cosine: final learning rate as a fraction of --lr", "0.01")
+      .option("lr-step-every", "N", "step schedule: decay period in steps", "0")
+      .option("lr-gamma", "X", "step schedule: decay factor per period, in (0, 1]", "0.1")
+      .option("photometric", "off|all|LIST",
+              "colour-only training augmentation (depth and pose stay exact): all, or a comma list of "
+              "vignetting, blur, motion_blur, noise, white_balance, colour (brightness, contrast, saturation, "
+              "hue), gamma, jpeg",
+              "off")
       .flag("quiet", "no progress bar");
 }
 
@@ -95,6 +110,36 @@ inline TrainOptions commonOptions(const cli::ArgParser& p) {
   o.model.width = positive(p, "width", 1);
   o.model.height = positive(p, "height", 1);
   o.model.python = p.str("python");
+  try {
+    o.lr_schedule.kind = parseLrScheduleKind(p.str("lr-schedule"));
+  } catch (const InputError& e) {
+    throw cli::UsageError(std::string("--lr-schedule: ") + e.what());
+  }
+  o.lr_schedule.warmup_steps = p.integer64("warmup-steps");
+  o.lr_schedule.total_steps = p.integer64("lr-steps");
+  o.lr_schedule.min_factor = p.num("lr-min-factor");
+  o.lr_schedule.step_every = p.integer64("lr-step-every");
+  o.lr_schedule.gamma = p.num("lr-gamma");
+  if (o.lr_schedule.warmup_steps < 0) throw cli::UsageError("--warmup-steps must be >= 0");
+  if (o.lr_schedule.total_steps < 0) throw cli::UsageError("--lr-steps must be >= 0");
+  if (!(o.lr_schedule.min_factor >= 0 && o.lr_schedule.min_factor <= 1)) {
+    throw cli::UsageError("--lr-min-factor must be in [0, 1]");
+  }
+  if (!(o.lr_schedule.gamma > 0 && o.lr_schedule.gamma <= 1)) throw cli::UsageError("--lr-gamma must be in (0, 1]");
+  if (o.lr_schedule.kind == LrScheduleKind::kStep && o.lr_schedule.step_every < 1) {
+    throw cli::UsageError("--lr-schedule step needs --lr-step-every N (N >= 1)");
+  }
+  if (o.lr_schedule.kind != LrScheduleKind::kStep && p.isSet("lr-step-every")) {
+    throw cli::UsageError("--lr-step-every needs --lr-schedule step");
+  }
+  const std::string photometric = p.str("photometric");
+  if (photometric != "off") {
+    try {
+      o.photometric.setOperations(photometric);
+    } catch (const InputError& e) {
+      throw cli::UsageError(std::string("--photometric: ") + e.what());
+    }
+  }
   return o;
 }
 

@@ -224,8 +224,8 @@ int runBenchNodelet(const std::vector<std::string>& args) {
     const auto pp = Clock::now();
     const double cpu_pp = threadCpuMs();
     builder.build(in.rgb, in.intrinsics, c.usesPose() ? &used : nullptr, prepared.data());
-    cv::Mat normalised(c.input_height, c.input_width, CV_32FC1, y.data());
-    const cv::Mat model_depth = denormaliseDepthImage(normalised);
+    cv::Mat model_depth(c.input_height, c.input_width, CV_32FC1);
+    c.denormalise(y.data(), y.size(), model_depth.ptr<float>());  // the contract's range and normalisation
     if (config.output_resolution == OutputResolution::kInput) {
       const cv::Mat back = depthToSource(model_depth, builder.geometry());
       (void)back;
