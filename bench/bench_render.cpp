@@ -25,22 +25,26 @@ struct Fixture {
   std::vector<pad::PoseSample> rows;
   std::vector<pad::Scene> scenes;  // indexed by scene id
   pad::CameraIntrinsics k = pad::CameraIntrinsics::centred(320, 240, 300.0);
-  Fixture() {
-    rows = pad::generatePosePool(pad::posePreset("interiornet"), 240, 42, {}, 1);
+  bool ambient_occlusion = false;
+  explicit Fixture(int realism) : ambient_occlusion(realism != 0) {
+    pad::SceneParams params;
+    params.realism = realism;
+    rows = pad::generatePosePool(pad::posePreset("interiornet"), 240, 42, params, 1);
     int max_scene = 0;
     for (const auto& r : rows) max_scene = std::max(max_scene, r.scene_id);
-    for (int s = 0; s <= max_scene; ++s) scenes.push_back(pad::makeScene(42, s));
+    for (int s = 0; s <= max_scene; ++s) scenes.push_back(pad::makeScene(42, s, params));
   }
 };
 
-const Fixture& fixture() {
-  static const Fixture f;
-  return f;
+const Fixture& fixture(bool realism = false) {
+  static const Fixture plain(0);
+  static const Fixture real(pad::kRealismAllScene);  // `padepth synth --realism all`
+  return realism ? real : plain;
 }
 
 /// Frames rendered by `threads` workers pulling rows (as padepth synth does), optionally writing PNGs.
-void renderFrames(benchmark::State& state, bool write) {
-  const Fixture& fx = fixture();
+void renderFrames(benchmark::State& state, bool write, bool realism = false) {
+  const Fixture& fx = fixture(realism);
   const int threads = static_cast<int>(state.range(0));
   const std::string dir = (std::filesystem::temp_directory_path() /
                            ("padepth_bench_render_" + std::to_string(::getpid()))).string();
@@ -55,6 +59,7 @@ void renderFrames(benchmark::State& state, bool write) {
         const pad::PoseSample& row = fx.rows[(offset + i) % fx.rows.size()];
         pad::RenderOptions opt;
         opt.frame_id = static_cast<std::uint64_t>(row.id);
+        opt.ambient_occlusion = fx.ambient_occlusion;
         const pad::RenderedFrame f = pad::renderFrame(fx.scenes[row.scene_id], fx.k, row.worldFromCamera(), opt);
         if (write) pad::writeFrameImages(dir, row.id, f.rgb, f.depth, 1);
         benchmark::DoNotOptimize(f.depth.data);
@@ -73,6 +78,8 @@ void renderFrames(benchmark::State& state, bool write) {
 
 void BM_RenderOnly(benchmark::State& state) { renderFrames(state, false); }
 void BM_RenderAndWritePng(benchmark::State& state) { renderFrames(state, true); }
+/// Render only with every realism option on (materials, clutter, thin, exposure, ambient occlusion).
+void BM_RenderOnlyRealism(benchmark::State& state) { renderFrames(state, false, true); }
 
 /// One frame split over row bands inside renderFrame (latency of a single frame).
 void BM_RenderOneFrameRowThreads(benchmark::State& state) {
@@ -99,6 +106,7 @@ void BM_MakeScene(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(BM_RenderOnly)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RenderOnlyRealism)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RenderAndWritePng)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RenderOneFrameRowThreads)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MakeScene)->Unit(benchmark::kMicrosecond);

@@ -106,6 +106,8 @@ const std::vector<SceneField>& sceneFields() {
       {"scene.max_alcoves", nullptr, &SceneParams::max_alcoves},
       {"scene.furniture_per_10m2", &SceneParams::furniture_per_10m2},
       {"scene.max_wall_items", nullptr, &SceneParams::max_wall_items},
+      // Written only when non-zero, so pools without realism options are byte-identical to earlier ones.
+      {"scene.realism", nullptr, &SceneParams::realism},
   };
   return f;
 }
@@ -260,7 +262,9 @@ PosePoolMeta makePosePoolMeta(const PosePreset& preset, std::uint64_t seed, int 
   }
   for (const SceneField& f : sceneFields()) {
     if (f.real) m.set(f.key, num17(scene_params.*f.real));
-    if (f.integer) m.set(f.key, std::to_string(scene_params.*f.integer));
+    if (f.integer && !(f.integer == &SceneParams::realism && scene_params.realism == 0)) {
+      m.set(f.key, std::to_string(scene_params.*f.integer));
+    }
     if (f.boolean) m.set(f.key, scene_params.*f.boolean ? "true" : "false");
   }
   return m;

@@ -179,6 +179,43 @@ void validatePose(const Eigen::Isometry3d& T) {
   }
 }
 
+/// Screen-space ambient occlusion (RenderOptions::ambient_occlusion): 8 neighbours at a radius of about
+/// 0.1 m in the image (f * 0.1 / depth px, clamped to [2, 12]); a neighbour occludes when it is nearer
+/// by 1 to 50 cm (farther gaps are silhouettes, not creases). The pixel's linear intensity is scaled by
+/// 1 - 0.4 * occluded / 8, applied to the 8-bit values through the 2.2 gamma. Pure function of the
+/// depth and colour buffers, so it keeps the renderer deterministic for any thread count.
+void applyAmbientOcclusion(const CameraIntrinsics& k, const cv::Mat& depth, cv::Mat* rgb) {
+  static const int du[8] = {1, 1, 0, -1, -1, -1, 0, 1};
+  static const int dv[8] = {0, 1, 1, 1, 0, -1, -1, -1};
+  static const double kDiag = 0.7071067811865476;
+  const int W = depth.cols, H = depth.rows;
+  const double f = 0.5 * (k.fx + k.fy);
+  for (int v = 0; v < H; ++v) {
+    const float* drow = depth.ptr<float>(v);
+    std::uint8_t* crow = rgb->ptr<std::uint8_t>(v);
+    for (int u = 0; u < W; ++u) {
+      const float z = drow[u];
+      if (!std::isfinite(z) || z <= 0.0f) continue;
+      const double r = std::min(12.0, std::max(2.0, f * 0.1 / z));
+      int occluded = 0;
+      for (int i = 0; i < 8; ++i) {
+        const double scale = (du[i] != 0 && dv[i] != 0) ? kDiag : 1.0;
+        const int uu = u + static_cast<int>(std::lround(du[i] * r * scale));
+        const int vv = v + static_cast<int>(std::lround(dv[i] * r * scale));
+        if (uu < 0 || vv < 0 || uu >= W || vv >= H) continue;
+        const float zn = depth.ptr<float>(vv)[uu];
+        const float gap = z - zn;
+        if (std::isfinite(zn) && gap > 0.01f && gap < 0.5f) ++occluded;
+      }
+      if (occluded == 0) continue;
+      const float gain = std::pow(1.0f - 0.4f * static_cast<float>(occluded) / 8.0f, 1.0f / 2.2f);
+      for (int c = 0; c < 3; ++c) {
+        crow[3 * u + c] = static_cast<std::uint8_t>(std::lround(crow[3 * u + c] * gain));
+      }
+    }
+  }
+}
+
 struct RenderJob {
   const Scene* scene;
   CameraIntrinsics k;
@@ -197,7 +234,7 @@ struct RenderJob {
     const GaussTable& gauss = gaussTable();
     const bool noisy = opt.noise_sigma > 0.0;
     const float sigma = static_cast<float>(opt.noise_sigma);
-    const float exposure = static_cast<float>(opt.exposure);
+    const float exposure = static_cast<float>(opt.exposure) * sc.exposure;  // room exposure: 1 unless realism
     // d(u, v) = R (x_u, y_v, 1) = base + x_u * ex + y_v * ey.
     const Eigen::Vector3d ex = R.col(0), ey = R.col(1), base = R.col(2);
     const int v_begin = ty * kTile, v_end = std::min(k.height, v_begin + kTile);
@@ -277,6 +314,19 @@ struct RenderJob {
               }
             }
             colour = colour.cwiseProduct(irr);
+            if (m.specular > 0.0f) {
+              // Blinn-Phong: half vector of the light and view directions, highlight in the light's colour.
+              const Eigen::Vector3d view = -d.normalized();
+              for (const PointLight& l : sc.lights) {
+                const Eigen::Vector3d L = l.position - p;
+                const double d2 = L.squaredNorm();
+                if (n.dot(L) <= 0.0 || d2 <= 1e-12) continue;
+                const Eigen::Vector3d h = (L / std::sqrt(d2) + view).normalized();
+                const double nh = std::max(0.0, n.dot(h));
+                const double f = std::pow(nh, static_cast<double>(m.shininess)) / (1.0 + d2 / (l.falloff_m * l.falloff_m));
+                colour += l.intensity * static_cast<float>(m.specular * f);
+              }
+            }
           }
           colour *= exposure;
           std::array<int, 3> idx;
@@ -333,6 +383,7 @@ RenderedFrame renderFrame(const Scene& scene, const CameraIntrinsics& intrinsics
   threads = std::min(threads, tiles.ny);
   if (threads <= 1) {
     for (int ty = 0; ty < tiles.ny; ++ty) job.renderTileRow(ty);
+    if (options.ambient_occlusion) applyAmbientOcclusion(intrinsics, out.depth, &out.rgb);
     return out;
   }
   // Interleaved tile rows balance the load (the floor half and the furniture half cost differently).
@@ -344,6 +395,7 @@ RenderedFrame renderFrame(const Scene& scene, const CameraIntrinsics& intrinsics
     });
   }
   for (auto& th : pool) th.join();
+  if (options.ambient_occlusion) applyAmbientOcclusion(intrinsics, out.depth, &out.rgb);
   return out;
 }
 

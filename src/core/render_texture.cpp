@@ -51,7 +51,9 @@ inline Eigen::Vector3f mix(const Eigen::Vector3f& a, const Eigen::Vector3f& b, f
 
 }  // namespace
 
-Eigen::Vector3f materialAlbedo(const Material& m, double s, double t) {
+namespace {
+
+Eigen::Vector3f baseAlbedo(const Material& m, double s, double t) {
   const double scale = m.scale_m > 1e-6 ? m.scale_m : 1e-6;
   switch (m.kind) {
     case TextureKind::kPaint: {
@@ -87,8 +89,39 @@ Eigen::Vector3f materialAlbedo(const Material& m, double s, double t) {
       const std::int32_t k = cell(s / scale) + cell(t / scale);
       return (k & 1) ? m.colour_b : m.colour_a;
     }
+    case TextureKind::kWeave: {
+      // Warp and weft threads: in each cell one direction lies on top (alternating like a plain
+      // weave), its thread profile a raised sine; slight per-thread tint.
+      const double u = s / scale, v = t / scale;
+      const std::int32_t iu = cell(u), iv = cell(v);
+      const bool warp_on_top = ((iu + iv) & 1) == 0;
+      const double f = warp_on_top ? u - std::floor(u) : v - std::floor(v);
+      const float profile = static_cast<float>(0.75 + 0.25 * std::sin(3.141592653589793 * f));
+      const float tint = 0.92f + 0.16f * hashUnit(warp_on_top ? iu : iv, warp_on_top ? 1 : 2, m.pattern_seed);
+      return (warp_on_top ? m.colour_a : m.colour_b) * (profile * tint);
+    }
+    case TextureKind::kSpeckle: {
+      // Chips of about scale_m: value noise at 1 / scale thresholded into colour_b chips and darker
+      // specks, over a faintly mottled base.
+      const float n = valueNoise(s / scale, t / scale, m.pattern_seed);
+      const float fine = valueNoise(3.7 * s / scale, 3.7 * t / scale, m.pattern_seed + 11u);
+      if (n > 0.78f) return m.colour_b;
+      if (fine > 0.86f) return m.colour_a * 0.45f;
+      return m.colour_a * (0.93f + 0.1f * fine);
+    }
   }
   return m.colour_a;
+}
+
+}  // namespace
+
+Eigen::Vector3f materialAlbedo(const Material& m, double s, double t) {
+  const Eigen::Vector3f a = baseAlbedo(m, s, t);
+  if (m.variation <= 0.0f) return a;
+  // Low-frequency variation (uneven paint, dirt): period ~2.5 m, its own noise lattice.
+  const float n = 0.65f * valueNoise(s / 2.5, t / 2.5, m.pattern_seed + 101u) +
+                  0.35f * valueNoise(s / 0.9, t / 0.9, m.pattern_seed + 211u);
+  return (a * (1.0f + m.variation * (n - 0.5f))).cwiseMin(1.0f);
 }
 
 }  // namespace pose_aware_depth

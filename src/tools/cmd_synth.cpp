@@ -38,6 +38,42 @@ nlohmann::json sceneParamsJson(const SceneParams& p) {
           {"max_wall_items", p.max_wall_items}};
 }
 
+/// --realism: "off", "all" or a comma list of materials, clutter, thin, exposure, ao. Scene bits go to
+/// *scene_bits, the renderer's ambient occlusion to *ao; *names gets the canonical list.
+void parseRealism(const std::string& text, int* scene_bits, bool* ao, std::vector<std::string>* names) {
+  static const std::vector<std::pair<std::string, int>> kNames = {
+      {"materials", kRealismMaterials}, {"clutter", kRealismClutter}, {"thin", kRealismThin},
+      {"exposure", kRealismExposure},   {"ao", 0}};
+  *scene_bits = 0;
+  *ao = false;
+  names->clear();
+  if (text == "off") return;
+  std::vector<std::string> parts;
+  if (text == "all") {
+    for (const auto& n : kNames) parts.push_back(n.first);
+  } else {
+    std::stringstream ss(text);
+    std::string part;
+    while (std::getline(ss, part, ',')) parts.push_back(part);
+  }
+  for (const std::string& part : parts) {
+    bool found = false;
+    for (const auto& n : kNames) {
+      if (part != n.first) continue;
+      found = true;
+      if (n.second) *scene_bits |= n.second;
+      else *ao = true;
+    }
+    if (!found) {
+      throw cli::UsageError("--realism: unknown option '" + part + "' (expected off, all or a comma list of "
+                            "materials, clutter, thin, exposure, ao)");
+    }
+  }
+  for (const auto& n : kNames) {
+    if ((n.second && (*scene_bits & n.second)) || (!n.second && *ao)) names->push_back(n.first);
+  }
+}
+
 /// Progress on stderr: a redrawn bar on a terminal, a line every 10 % otherwise (logs stay short).
 class Progress {
  public:
@@ -85,6 +121,13 @@ int runSynth(const std::vector<std::string>& args) {
   p.option("cx", "PX", "principal point column (default: (width - 1) / 2)");
   p.option("cy", "PX", "principal point row (default: (height - 1) / 2)");
   p.option("noise", "SIGMA", "Gaussian sensor noise on RGB, standard deviation in 8-bit levels (0 = none)", "0");
+  p.option("realism", "off|all|LIST",
+           "sim-to-real generator options (default off: today's look, byte-identical): all, or a comma list of "
+           "materials (woven fabric, speckled stone, painted walls with low-frequency variation, specular "
+           "highlights), clutter (objects on the floor and on tables), thin (chairs, stools, lamps on 1-4 cm legs "
+           "and poles), exposure (0.6-1.6 x per room), ao (ambient occlusion); with --preset the cameras keep "
+           "clear of the added objects",
+           "off");
   p.option("threads", "T", "worker threads, 0 = all cores (the output does not depend on it)", "0");
   p.option("png-level", "L", "PNG compression level 0..9 (1 = fast; output is lossless at any level)", "1");
   p.option("split-seed", "S", "seed of the scene-wise train/val/test split (default: the scene seed)");
@@ -105,6 +148,10 @@ int runSynth(const std::vector<std::string>& args) {
       "  padepth synth --poses subset.csv --out data/uniform --preview sheet.png\n"
       "  padepth synth --preset scannet --count 2000 --seed 3 --noise 2 --out data/scannet");
   if (!p.parse(args)) return 0;
+  int realism_bits = 0;
+  bool realism_ao = false;
+  std::vector<std::string> realism_names;
+  parseRealism(p.str("realism"), &realism_bits, &realism_ao, &realism_names);
 
   const bool from_pool = p.isSet("poses");
   if (from_pool == p.isSet("preset"))
@@ -146,9 +193,16 @@ int runSynth(const std::vector<std::string>& args) {
       std::cerr << "padepth synth: warning: " << p.str("poses") << " records no scene_seed; using --seed "
                 << scene_seed << " (rooms may not match the poses)\n";
     scene_params = posePoolSceneParams(pool_meta, SceneParams{}, p.str("poses"));
+    if (p.isSet("realism") && scene_params.realism != realism_bits) {
+      std::cerr << "padepth synth: warning: " << p.str("poses") << " was drawn with scene realism "
+                << scene_params.realism << ", rendering with " << realism_bits << ": cameras may end up inside "
+                << "the added objects (draw the pool with the same options, or use --preset)\n";
+    }
+    if (p.isSet("realism")) scene_params.realism = realism_bits;
     source = {{"kind", "pose pool"}, {"path", fs::absolute(p.str("poses")).string()}};
   } else {
     const PosePreset preset = cli::presetFromFlags(p);
+    scene_params.realism = realism_bits;  // cameras are placed clear of the added objects
     const int count = p.integer("count");
     if (count < 1) throw cli::UsageError("--count must be >= 1");
     rows = generatePosePool(preset, count, scene_seed, scene_params, threads);
@@ -165,6 +219,7 @@ int runSynth(const std::vector<std::string>& args) {
   RenderOptions ropt;
   ropt.threads = 1;
   ropt.noise_sigma = noise;
+  ropt.ambient_occlusion = realism_ao;
   std::vector<FrameRecord> records(rows.size());
   std::atomic<std::size_t> next{0}, done{0}, not_free{0};
   std::mutex error_mutex;
@@ -256,6 +311,12 @@ int runSynth(const std::vector<std::string>& args) {
                   {"test_scenes", split.test}, {"files", {"splits/train.txt", "splits/val.txt", "splits/test.txt"}}}},
       {"depth", "z-depth, uint16 millimetres, 0 = invalid"},
       {"rgb", "8-bit RGB, gamma 2.2"}};
+  if (!realism_names.empty()) {
+    // Only with options on, so datasets rendered with today's look keep their meta.json (and id).
+    meta["scene_params"]["realism"] = scene_params.realism;
+    meta["render"]["ambient_occlusion"] = realism_ao;
+    meta["realism"] = realism_names;
+  }
   writeMetaJson((fs::path(out) / "meta.json").string(), meta);
 
   if (p.isSet("preview")) {

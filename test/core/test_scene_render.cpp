@@ -335,3 +335,112 @@ TEST(SceneRender, BadInputIsRejected) {
     EXPECT_NE(std::string(e.what()).find("fx"), std::string::npos) << e.what();
   }
 }
+
+// ---- realism options (SceneParams::realism, RenderOptions::ambient_occlusion) ----
+
+// The base room is the same with realism on: every wall, box, cylinder and light of the plain room
+// is still there, in order, and the options only append (materials change their look, not their
+// number or order).
+TEST(SceneRealism, OptionsAppendToTheSameBaseRoom) {
+  pad::SceneParams on;
+  on.realism = pad::kRealismAllScene;
+  int added_boxes = 0, added_cylinders = 0, thin_legs = 0;
+  for (int scene_id = 0; scene_id < 6; ++scene_id) {
+    const pad::Scene a = pad::makeScene(31, scene_id), b = pad::makeScene(31, scene_id, on);
+    ASSERT_EQ(a.walls.size(), b.walls.size());
+    ASSERT_GE(b.boxes.size(), a.boxes.size());
+    ASSERT_GE(b.cylinders.size(), a.cylinders.size());
+    ASSERT_EQ(a.materials.size(), b.materials.size());
+    EXPECT_EQ(a.ceiling_m, b.ceiling_m);
+    for (std::size_t i = 0; i < a.boxes.size(); ++i) {
+      EXPECT_TRUE(a.boxes[i].box.isApprox(b.boxes[i].box)) << scene_id << " box " << i;
+    }
+    EXPECT_EQ(a.lights.size(), b.lights.size());
+    EXPECT_EQ(a.exposure, 1.0f);
+    EXPECT_GE(b.exposure, 0.6f);
+    EXPECT_LE(b.exposure, 1.6f);
+    added_boxes += static_cast<int>(b.boxes.size() - a.boxes.size());
+    added_cylinders += static_cast<int>(b.cylinders.size() - a.cylinders.size());
+    for (std::size_t i = a.boxes.size(); i < b.boxes.size(); ++i) {
+      const Eigen::Vector3d sz = b.boxes[i].box.sizes();
+      if (sz.x() <= 0.04 && sz.y() <= 0.04 && sz.z() > 0.3) ++thin_legs;
+    }
+    for (std::size_t i = a.cylinders.size(); i < b.cylinders.size(); ++i) {
+      if (b.cylinders[i].radius <= 0.02 && b.cylinders[i].z_max - b.cylinders[i].z_min > 0.3) ++thin_legs;
+    }
+    int specular = 0;
+    for (const pad::Material& m : b.materials) specular += m.specular > 0.0f;
+    EXPECT_GT(specular, 3) << scene_id;
+  }
+  // Measured over these 6 rooms: tens of added boxes and cylinders each, and thin legs / poles.
+  EXPECT_GT(added_boxes, 30);
+  EXPECT_GT(added_cylinders, 10);
+  EXPECT_GT(thin_legs, 6);
+  pad::SceneParams bad;
+  bad.realism = 64;
+  EXPECT_THROW(pad::makeScene(0, 0, bad), pad::InputError);
+}
+
+// Realism frames stay deterministic (any thread count), depth still agrees with castRay, and the
+// clutter brings surfaces nearer than 1 m into more views.
+TEST(SceneRealism, DeterministicAndMoreNearDepth) {
+  const pad::CameraIntrinsics k = pad::CameraIntrinsics::centred(160, 120, 150.0);
+  pad::SceneParams on;
+  on.realism = pad::kRealismAllScene;
+  std::mt19937_64 rng(5);
+  std::int64_t near_plain = 0, near_real = 0;
+  for (int scene_id = 0; scene_id < 4; ++scene_id) {
+    const pad::Scene plain = pad::makeScene(8, scene_id), real = pad::makeScene(8, scene_id, on);
+    for (int view = 0; view < 6; ++view) {
+      const Eigen::Vector3d p = freePosition(real, 0.25, rng);
+      const Eigen::Isometry3d T = poseAt(p, unit(rng) * 2 * M_PI, (60 + 40 * unit(rng)) * kDeg, 0.0);
+      pad::RenderOptions opt;
+      opt.ambient_occlusion = true;
+      opt.threads = 1;
+      const pad::RenderedFrame a = pad::renderFrame(real, k, T, opt);
+      opt.threads = 3;
+      const pad::RenderedFrame b = pad::renderFrame(real, k, T, opt);
+      EXPECT_TRUE(sameBytes(a.rgb, b.rgb));
+      EXPECT_TRUE(sameBytes(a.depth, b.depth));
+      const pad::RenderedFrame c = pad::renderFrame(plain, k, T);
+      near_real += cv::countNonZero(a.depth < 1.0f);
+      near_plain += cv::countNonZero(c.depth < 1.0f);
+      if (view == 0) {
+        for (int v = 0; v < k.height; v += 7) {
+          for (int u = 0; u < k.width; u += 7) {
+            const Eigen::Vector3d d = T.linear() * Eigen::Vector3d((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0);
+            const pad::SceneHit h = pad::castRay(real, T.translation(), d);
+            ASSERT_TRUE(h.hit);
+            ASSERT_EQ(static_cast<float>(h.t), a.depth.at<float>(v, u)) << "u=" << u << " v=" << v;
+          }
+        }
+      }
+    }
+  }
+  std::printf("pixels nearer than 1 m: plain %lld, realism %lld\n", static_cast<long long>(near_plain),
+              static_cast<long long>(near_real));
+  EXPECT_GT(near_real, near_plain);
+}
+
+// Ambient occlusion only darkens, and only where a nearer neighbour is close by: on the empty room
+// (floor and ceiling planes, no creases) it changes nothing.
+TEST(SceneRealism, AmbientOcclusionOnlyDarkensCreases) {
+  const pad::CameraIntrinsics k = pad::CameraIntrinsics::centred(160, 120, 150.0);
+  pad::SceneParams empty;
+  empty.empty_room = true;
+  const Eigen::Isometry3d T = poseAt({0, 0, 1.2}, 0.3, 70 * kDeg, 0.0);
+  pad::RenderOptions ao;
+  ao.ambient_occlusion = true;
+  const pad::Scene e = pad::makeScene(1, 0, empty);
+  EXPECT_TRUE(sameBytes(pad::renderFrame(e, k, T).rgb, pad::renderFrame(e, k, T, ao).rgb));
+  const pad::Scene room = pad::makeScene(1, 2);
+  std::mt19937_64 rng(3);
+  const Eigen::Isometry3d T2 = poseAt(freePosition(room, 0.3, rng), 1.0, 80 * kDeg, 0.0);
+  const cv::Mat a = pad::renderFrame(room, k, T2).rgb, b = pad::renderFrame(room, k, T2, ao).rgb;
+  cv::Mat brighter;
+  cv::compare(b, a, brighter, cv::CMP_GT);
+  EXPECT_EQ(cv::countNonZero(brighter.reshape(1)), 0);
+  cv::Mat darker;
+  cv::compare(b, a, darker, cv::CMP_LT);
+  EXPECT_GT(cv::countNonZero(darker.reshape(1)), 0);
+}

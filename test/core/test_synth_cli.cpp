@@ -132,8 +132,38 @@ TEST(SynthCli, BadUseGivesExitCodes) {
   EXPECT_EQ(runPadepth("synth --preset uniform --count 2 --fx -1 --out /tmp/x", &log), 2);
   EXPECT_NE(log.find("fx"), std::string::npos) << log;
   EXPECT_EQ(runPadepth("synth --preset uniform --count 2 --noise -1 --out /tmp/x", &log), 2);
+  EXPECT_EQ(runPadepth("synth --preset uniform --count 2 --realism clutter,glitter --out /tmp/x", &log), 2);
+  EXPECT_NE(log.find("unknown option 'glitter'"), std::string::npos) << log;
   const std::string missing = tempPath("missing") + ".csv";
   EXPECT_EQ(runPadepth("synth --poses " + missing + " --out " + tempPath("never"), &log), 1);
   EXPECT_NE(log.find(missing), std::string::npos) << log;
   EXPECT_FALSE(fs::exists(tempPath("never")));
+}
+
+// --realism: deterministic for any --threads, recorded in meta.json, and off leaves meta.json as it
+// was (no realism keys), so datasets of today's look keep their ids.
+TEST(SynthCli, RealismOptionsAreDeterministicAndRecorded) {
+  const std::string a = tempPath("ra"), b = tempPath("rb"), c = tempPath("rc");
+  for (const std::string& d : {a, b, c}) fs::remove_all(d);
+  const std::string common =
+      "synth --preset interiornet --count 12 --frames-per-scene 4 --seed 5 --width 64 --height 48 --fx 60 --quiet";
+  std::string log;
+  ASSERT_EQ(runPadepth(common + " --realism all --threads 1 --out " + a, &log), 0) << log;
+  ASSERT_EQ(runPadepth(common + " --realism all --threads 3 --out " + b, &log), 0) << log;
+  ASSERT_EQ(runPadepth(common + " --threads 2 --out " + c, &log), 0) << log;
+  const pad::DatasetReader ra(a), rc(c);
+  EXPECT_EQ(ra.meta()["realism"], nlohmann::json({"materials", "clutter", "thin", "exposure", "ao"}));
+  EXPECT_EQ(ra.meta()["scene_params"]["realism"], 15);
+  EXPECT_EQ(ra.meta()["render"]["ambient_occlusion"], true);
+  EXPECT_FALSE(rc.meta().contains("realism"));
+  EXPECT_FALSE(rc.meta()["scene_params"].contains("realism"));
+  EXPECT_FALSE(rc.meta()["render"].contains("ambient_occlusion"));
+  int differ = 0;
+  for (const pad::FrameRecord& r : ra.records()) {
+    EXPECT_EQ(readBytes(pad::rgbPath(a, r.id)), readBytes(pad::rgbPath(b, r.id))) << r.id;
+    EXPECT_EQ(readBytes(pad::depthPath(a, r.id)), readBytes(pad::depthPath(b, r.id))) << r.id;
+    differ += readBytes(pad::rgbPath(a, r.id)) != readBytes(pad::rgbPath(c, r.id));
+  }
+  EXPECT_EQ(differ, 12);  // every frame looks different with the options on
+  for (const std::string& d : {a, b, c}) fs::remove_all(d);
 }

@@ -4,7 +4,9 @@
 // Pixel (u, v) (integer pixel centres, CONVENTIONS.md) casts r_cam = K^-1 (u, v, 1)^T, r_z = 1, from the
 // camera centre along R_world_cam r_cam; the hit parameter t along that (non-unit) ray is the z-depth.
 // Shading: procedural albedo (scene.h Material) times ambient plus unshadowed Lambertian point lights,
-// encoded with a 2.2 gamma to 8 bits; optional Gaussian sensor noise per pixel and channel.
+// plus a Blinn-Phong highlight for materials with specular > 0, times the options' and the room's
+// exposure, encoded with a 2.2 gamma to 8 bits; optional Gaussian sensor noise per pixel and channel,
+// optional ambient occlusion (RenderOptions::ambient_occlusion).
 //
 // Determinism: each pixel is a pure function of (scene, intrinsics, pose, options); the noise of pixel
 // i, channel c comes from a hash of (scene.dataset_seed, scene.scene_id, options.frame_id, i), never
@@ -26,6 +28,10 @@ struct RenderOptions {
   std::uint64_t frame_id = 0;  ///< keys the sensor noise together with the scene's seed and id
   double exposure = 1.0;       ///< linear gain applied before the gamma
   bool shading = true;         ///< false: flat albedo (no lights), for debugging textures
+  /// Screen-space ambient occlusion from the depth buffer (`synth --realism ao`): a pixel is darkened
+  /// by up to 40 % by the fraction of 8 neighbours (at ~0.1 m, 2-12 px) that are nearer to the camera by
+  /// 1-50 cm, i.e. creases, corners and the floor at the foot of objects. Off: today's look.
+  bool ambient_occlusion = false;
 };
 
 struct RenderedFrame {

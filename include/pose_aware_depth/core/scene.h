@@ -40,6 +40,19 @@ struct SceneParams {
   /// 10 m^2 of floor; the actual count is drawn around this and limited by free space.
   double furniture_per_10m2 = 2.5;
   int max_wall_items = 6;        ///< pictures, wall shelves, panels hung on the walls
+  /// Sim-to-real realism options (bits of SceneRealism; 0 = today's look, byte-identical). Everything
+  /// they add is drawn from a stream of its own after the base room, so the base room is unchanged.
+  int realism = 0;
+};
+
+/// Bits of SceneParams::realism (`padepth synth --realism`).
+enum SceneRealism : int {
+  kRealismMaterials = 1,  ///< more materials: woven fabric, speckled stone floors, painted walls with
+                          ///< low-frequency variation, specular highlights on glazed / varnished / metal
+  kRealismClutter = 2,    ///< small objects on the floor and on tables, cabinets, beds
+  kRealismThin = 4,       ///< thin structures: chairs and stools on 1.5-4 cm legs, floor lamps, poles
+  kRealismExposure = 8,   ///< exposure differences between rooms (Scene::exposure, 0.6-1.6 x)
+  kRealismAllScene = 15,
 };
 
 /// Procedural surface pattern; colours are linear RGB albedo in [0, 1].
@@ -50,6 +63,8 @@ enum class TextureKind : std::uint8_t {
   kStripes = 3,  ///< stripes of period scale_m alternating colour_a / colour_b
   kNoise = 4,    ///< fractal value noise blending colour_a and colour_b (carpet, stone)
   kChecker = 5,  ///< checkerboard of period scale_m
+  kWeave = 6,    ///< woven fabric: two thread directions of period scale_m, colour_a / colour_b
+  kSpeckle = 7,  ///< speckled stone (terrazzo): colour_a with chips of colour_b and a third tone
 };
 
 struct Material {
@@ -58,6 +73,13 @@ struct Material {
   Eigen::Vector3f colour_b = Eigen::Vector3f(0.4f, 0.4f, 0.4f);  ///< second colour of the pattern
   double scale_m = 0.5;         ///< pattern period (tile size, stripe period, grain spacing), m
   std::uint32_t pattern_seed = 0;  ///< seeds the pattern's noise (different per material)
+  /// Low-frequency variation of the albedo (uneven paint, stains): x (1 + variation (n - 0.5)) with n
+  /// value noise of period ~2.5 m; 0 = none (the default look).
+  float variation = 0.0f;
+  /// Specular (Blinn-Phong) highlight strength of the point lights, added to the diffuse colour;
+  /// 0 = matte (the default look).
+  float specular = 0.0f;
+  float shininess = 32.0f;  ///< Blinn-Phong exponent
 };
 
 /// A vertical wall rectangle at x = coord (axis 0) or y = coord (axis 1), spanning [lo, hi] along the
@@ -113,6 +135,7 @@ struct Scene {
   int ceiling_material = 0;
   std::vector<PointLight> lights;
   Eigen::Vector3f ambient = Eigen::Vector3f::Constant(0.25f);  ///< linear RGB irradiance
+  float exposure = 1.0f;     ///< the room's exposure gain (kRealismExposure; 1 otherwise)
 };
 
 /// The scene of (dataset_seed, scene_id): the same arguments give the same scene on every run and
