@@ -1,0 +1,269 @@
+#!/bin/bash
+# Trains the robot models with the sim-to-real recipe (docs/TRAINING.md), resumable across any number
+# of interruptions, and writes their interim figures into docs/ROBOT_TRAINING.md as it goes:
+#   default_cpp_pda   UNet base 16, 3 poolings, 160x120, mode both (CPP + PDA): the fast model
+#   default_vanilla   the same, RGB only (mode vanilla), the same recipe, for A/B
+#   quality_cpp_pda   the same architecture at a larger input (QUALITY_W x QUALITY_H), mode both
+#   pose_regressor    posenet base 16, 160x120, on Uniform poses (train-pose --pda)
+# Data: padepth synth --realism all (every generator realism option). Recipe of the depth models:
+# depth [0.25, 10] m, log normalisation; photometric augmentation (all
+# operations); cosine learning-rate decay from 1e-3 to 1e-5 over the model's steps after a 300-step
+# warm-up; Adam betas (0.5, 0.999); batch 8 frames (16 inputs with PDA; the RGB-only model takes 16
+# frames, so every model sees 16 inputs per step); one LibTorch thread per training.
+#
+# Usage: scripts/train_robot_models.sh [--work DIR] [--jobs N] [--results FILE] [--collect-only] [--dry-run]
+#   --work DIR      work folder (default build_robot/, outside git; datasets, models, logs, evals)
+#   --jobs N        trainings side by side, one thread each (default 2)
+#   --results FILE  markdown written as it goes (default docs/ROBOT_TRAINING.md)
+#   --collect-only  only rewrite the markdown from what the work folder holds
+#   --dry-run       print the plan and the commands, run nothing
+# Environment: PADEPTH (default devel/lib/pose_aware_depth/padepth), NICE (default 19), and the sizes
+# below (STEPS_DEFAULT, STEPS_VANILLA, STEPS_QUALITY, STEPS_POSE, QUALITY_W, QUALITY_H, N_NATURAL,
+# N_UNIFORM, VAL_EVERY, SYNTH_FLAGS): a work folder records them (config.txt) and refuses other ones.
+#
+# Resumption: run the same command again. Datasets are kept, a training without MODEL.pt.done resumes
+# from MODEL.pt.ckpt (written after every epoch and on SIGINT / SIGTERM), evaluations whose JSON exists
+# are skipped. SIGINT or SIGTERM to the script checkpoints the running trainings (exit 130). A lock
+# keeps two runs off one work folder. To run it detached:
+#   setsid nohup nice -n 19 scripts/train_robot_models.sh > build_robot/run.log 2>&1 &
+#
+# While trainings run, every MONITOR_S seconds (default 900) the script scores each model's current
+# best weights (MODEL.pt, rewritten at every better validation) on the Uniform test set over 1-10 m and
+# rewrites the results markdown (scripts/robot_training_report.py): validation curves, interim and
+# final test figures. Final evaluations per depth model: Natural and Uniform tests over 1-10 m (the
+# issue's targets), 0.25-1 m (near range) and 0.25-10 m (the model's range).
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+PADEPTH="${PADEPTH:-$ROOT/devel/lib/pose_aware_depth/padepth}"
+PY=/usr/bin/python3
+export PATH="/usr/bin:$PATH"
+export OMP_WAIT_POLICY=PASSIVE   # single-thread trainings side by side, no OpenMP spin-waiting
+
+WORK="$ROOT/build_robot"; JOBS=2; RESULTS="$ROOT/docs/ROBOT_TRAINING.md"; COLLECT_ONLY=0; DRY=0
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --work) WORK="${2:?--work needs a folder}"; shift ;;
+    --jobs) JOBS="${2:?--jobs needs a number}"; shift ;;
+    --results) RESULTS="${2:?--results needs a file}"; shift ;;
+    --collect-only) COLLECT_ONLY=1 ;;
+    --dry-run) DRY=1 ;;
+    -h|--help) sed -n '2,/^set -euo/p' "${BASH_SOURCE[0]}" | sed '$d' | sed 's/^# \{0,1\}//'; exit 0 ;;
+    *) echo "train_robot_models: unknown argument '$1' (see --help)" >&2; exit 2 ;;
+  esac
+  shift
+done
+case "$JOBS" in ''|*[!0-9]*|0) echo "train_robot_models: --jobs must be a positive integer" >&2; exit 2 ;; esac
+
+# ---- configuration ----------------------------------------------------------------------------------
+NICE="${NICE:-19}"
+MONITOR_S="${MONITOR_S:-900}"
+STEPS_DEFAULT="${STEPS_DEFAULT:-16000}"   # ~2.5 CPU s per step at 160x120 with PDA: ~11 core-hours
+STEPS_VANILLA="${STEPS_VANILLA:-16000}"
+STEPS_QUALITY="${STEPS_QUALITY:-6000}"    # ~2.6x the pixels per step: ~11 core-hours
+STEPS_POSE="${STEPS_POSE:-6000}"
+QUALITY_W="${QUALITY_W:-256}"; QUALITY_H="${QUALITY_H:-192}"
+N_NATURAL="${N_NATURAL:-4000}"            # interiornet preset, seed 21, 320x240, synth's scene-wise split
+N_UNIFORM="${N_UNIFORM:-2400}"            # uniform preset, seed 22
+N_TEST="${N_TEST:-600}"                   # each test set: interiornet seed 23, uniform seed 24, defaults
+VAL_EVERY="${VAL_EVERY:-500}"
+SYNTH_FLAGS="${SYNTH_FLAGS---realism all}"  # generator realism (docs/TRAINING.md); SYNTH_FLAGS= for none
+WARMUP=300; LR=1e-3; LR_MIN_FACTOR=0.01; SEED=1
+RECIPE=(--depth-range 0.25,10 --depth-normalisation log --photometric all --lr-schedule cosine
+        --warmup-steps "$WARMUP" --lr "$LR" --lr-min-factor "$LR_MIN_FACTOR")
+config_text() {
+  local v
+  for v in STEPS_DEFAULT STEPS_VANILLA STEPS_QUALITY STEPS_POSE QUALITY_W QUALITY_H N_NATURAL N_UNIFORM \
+           N_TEST VAL_EVERY SYNTH_FLAGS WARMUP LR LR_MIN_FACTOR SEED; do
+    printf '%s=%s\n' "$v" "${!v}"
+  done
+}
+
+WORK="$(realpath -m "$WORK")"
+DATA_NAT="$WORK/data/natural"; DATA_UNI="$WORK/data/uniform"   # training data (realism on)
+TEST_NAT="$WORK/data/natural_test"; TEST_UNI="$WORK/data/uniform_test"  # test sets: synth's defaults
+MODELS="$WORK/models"; LOGS="$WORK/logs"; EVALS="$WORK/evals"; RUN="$WORK/run"
+say() { echo "[train_robot_models $(date +%H:%M:%S)] $*" >&2; [ "$DRY" = 1 ] || echo "$(date -u +%FT%TZ) $*" >> "$LOGS/progress.log"; }
+collect() {
+  [ "$DRY" = 1 ] && return 0
+  "$PY" "$ROOT/scripts/robot_training_report.py" --work "$WORK" --out "$RESULTS" >> "$LOGS/collect.log" 2>&1 \
+    || say "report FAILED (see $LOGS/collect.log)"
+}
+run() {  # argv...: printed in dry runs, run niced otherwise; its pid in RUN/ so that a stop reaches it
+  if [ "$DRY" = 1 ]; then printf '    %s\n' "$(printf '%q ' "$@")"; return 0; fi
+  local pid rc=0
+  nice -n "$NICE" "$@" &
+  pid=$!
+  echo "$pid" > "$RUN/$pid.pid"
+  wait "$pid" || rc=$?
+  rm -f "$RUN/$pid.pid"
+  return "$rc"
+}
+
+mkdir -p "$WORK"
+if [ "$DRY" = 0 ]; then
+  mkdir -p "$WORK/data" "$MODELS" "$LOGS" "$EVALS" "$RUN"
+  exec 9> "$WORK/.lock"
+  flock -n 9 || { echo "train_robot_models: another run holds $WORK/.lock" >&2; exit 1; }
+  rm -f "$RUN"/*.pid
+  if [ -f "$WORK/config.txt" ]; then
+    if ! diff "$WORK/config.txt" <(config_text) > /dev/null; then
+      echo "train_robot_models: $WORK was made with another configuration:" >&2
+      diff "$WORK/config.txt" <(config_text) >&2 || true
+      echo "use another --work folder (or delete this one)" >&2
+      exit 2
+    fi
+  else
+    config_text > "$WORK/config.txt"
+  fi
+  [ -x "$PADEPTH" ] || { echo "train_robot_models: no padepth at $PADEPTH (build first: scripts/build.sh)" >&2; exit 1; }
+fi
+if [ "$COLLECT_ONLY" = 1 ]; then collect; exit 0; fi
+
+# ---- data -------------------------------------------------------------------------------------------
+make_data() {  # dir preset count seed [synth flags...]
+  local dir="$1" preset="$2" count="$3" seed="$4"; shift 4
+  [ -f "$dir/frames.csv" ] && [ "$DRY" = 0 ] && return 0
+  say "render $preset: $count frames (seed $seed${*:+, $*}) -> $dir"
+  [ "$DRY" = 1 ] || rm -rf "$dir.tmp"
+  run "$PADEPTH" synth --preset "$preset" --count "$count" --seed "$seed" --threads 2 --quiet \
+    --out "$dir.tmp" --preview "$WORK/data/preview_$(basename "$dir").png" "$@"
+  if [ "$DRY" = 0 ]; then
+    # Every frame of the folder, for the test sets (frames.csv: id in the first column, one header row).
+    tail -n +2 "$dir.tmp/frames.csv" | cut -d, -f1 > "$dir.tmp/splits/all.txt"
+    mv "$dir.tmp" "$dir"
+  fi
+}
+# shellcheck disable=SC2086
+make_data "$DATA_NAT" interiornet "$N_NATURAL" 21 $SYNTH_FLAGS
+# shellcheck disable=SC2086
+make_data "$DATA_UNI" uniform "$N_UNIFORM" 22 $SYNTH_FLAGS
+# The tests of the issue's targets: rendered with synth's defaults (today's look), rooms of other seeds.
+make_data "$TEST_NAT" interiornet "$N_TEST" 23
+make_data "$TEST_UNI" uniform "$N_TEST" 24
+
+# ---- trainings --------------------------------------------------------------------------------------
+declare -A PIDS=()
+STOP=0
+on_signal() {  # trainings get SIGINT (checkpoint, exit 130), evaluations stop (their JSON stays unwritten)
+  STOP=1
+  say "stop requested: checkpointing the running trainings"
+  local f
+  for f in "$RUN"/*.pid; do
+    [ -e "$f" ] || continue
+    kill -INT "$(basename "$f" .pid)" 2>/dev/null || true
+  done
+}
+trap on_signal INT TERM
+
+train_depth() {  # name mode width height steps batch
+  local name="$1" mode="$2" w="$3" h="$4" steps="$5" batch="$6" out resume=()
+  out="$MODELS/$name.pt"
+  [ -f "$out.done" ] && return 0
+  [ -f "$out.ckpt" ] && resume=(--resume)
+  [ "$DRY" = 0 ] && say "train $name (mode $mode, ${w}x$h, $steps steps)${resume:+, resuming}"
+  run "$PADEPTH" train --data "$DATA_NAT" --train-list splits/train.txt --val-list splits/val.txt \
+    --mode "$mode" --arch unet --base 16 --poolings 3 --width "$w" --height "$h" --epochs 100000 \
+    --max-steps "$steps" --lr-steps "$steps" --val-every "$VAL_EVERY" --batch "$batch" "${RECIPE[@]}" \
+    --threads 1 --workers 1 --seed "$SEED" --out "$out" "${resume[@]}" >> "$LOGS/$name.log" 2>&1 || return $?
+  [ "$DRY" = 1 ] || touch "$out.done"
+}
+
+train_pose() {
+  local out="$MODELS/pose_regressor.pt" resume=()
+  [ -f "$out.done" ] && return 0
+  [ -f "$out.ckpt" ] && resume=(--resume)
+  [ "$DRY" = 0 ] && say "train-pose pose_regressor (Uniform poses, $STEPS_POSE steps)${resume:+, resuming}"
+  run "$PADEPTH" train-pose --data "$DATA_UNI" --train-list splits/train.txt --val-list splits/val.txt \
+    --base 16 --width 160 --height 120 --epochs 100000 --max-steps "$STEPS_POSE" --lr-steps "$STEPS_POSE" \
+    --val-every "$VAL_EVERY" --batch 16 --pda --photometric all --lr-schedule cosine --warmup-steps "$WARMUP" \
+    --lr "$LR" --lr-min-factor "$LR_MIN_FACTOR" --threads 1 --workers 1 --seed "$SEED" --out "$out" \
+    "${resume[@]}" >> "$LOGS/pose_regressor.log" 2>&1 || return $?
+  [ "$DRY" = 1 ] || touch "$out.done"
+}
+
+eval_depth() {  # name testset(natural|uniform) range tag
+  local name="$1" ts="$2" range="$3" tag="$4" data js
+  if [ "$ts" = natural ]; then data="$TEST_NAT"; else data="$TEST_UNI"; fi
+  js="$EVALS/$name--${ts}_test--$tag.json"
+  [ -f "$js" ] && [ "$DRY" = 0 ] && return 0
+  run "$PADEPTH" eval --model "$MODELS/$name.pt" --data "$data" --list splits/all.txt --depth-range "$range" \
+    --breakdown pitch --threads 1 --batch 8 --quiet --json "$js.tmp" >> "$LOGS/eval.log" 2>&1 || return $?
+  [ "$DRY" = 1 ] || mv "$js.tmp" "$js"
+}
+
+final_evals() {  # name
+  local ts
+  for ts in natural uniform; do
+    eval_depth "$1" "$ts" 1,10 range_1_10
+    eval_depth "$1" "$ts" 0.25,1 range_0.25_1
+    eval_depth "$1" "$ts" 0.25,10 range_0.25_10
+  done
+}
+
+# Interim: the current best weights on the Uniform test over 1-10 m, named by the best step.
+interim_eval() {  # name
+  local name="$1" m="$MODELS/$1.pt" step js
+  [ -f "$m" ] || return 0
+  # The best step from the training log ("validation at step N: loss X  [best, saved ...]").
+  step="$(grep -o 'validation at step [0-9]*: loss [^ ]*  \[best' "$LOGS/$name.log" 2>/dev/null | tail -1 |
+          sed 's/validation at step \([0-9]*\).*/\1/')" || true
+  [ -n "$step" ] || return 0
+  js="$EVALS/interim/$name--uniform_test--range_1_10--best_$step.json"
+  [ -f "$js" ] && return 0
+  mkdir -p "$EVALS/interim"
+  cp "$m" "$EVALS/interim/.$name.pt"   # the trainer may replace MODEL.pt while we score it
+  nice -n "$NICE" "$PADEPTH" eval --model "$EVALS/interim/.$name.pt" --data "$TEST_UNI" --list splits/all.txt \
+    --depth-range 1,10 --breakdown pitch --threads 1 --batch 8 --quiet --json "$js.tmp" >> "$LOGS/eval.log" 2>&1 \
+    && mv "$js.tmp" "$js" || say "interim eval of $name failed (see $LOGS/eval.log)"
+}
+
+job() {  # kind name...
+  case "$1" in
+    depth) shift; train_depth "$@" && final_evals "$1" ;;
+    pose) train_pose ;;
+  esac
+}
+
+JOBS_LIST=("depth default_cpp_pda both 160 120 $STEPS_DEFAULT 8"
+           "depth default_vanilla vanilla 160 120 $STEPS_VANILLA 16"
+           "depth quality_cpp_pda both $QUALITY_W $QUALITY_H $STEPS_QUALITY 8"
+           "pose pose_regressor")
+if [ "$DRY" = 1 ]; then
+  for j in "${JOBS_LIST[@]}"; do
+    echo "  $j"
+    # shellcheck disable=SC2086
+    job $j
+  done
+  exit 0
+fi
+
+say "start: $JOBS side by side, nice $NICE, padepth $PADEPTH (git $(git -C "$ROOT" rev-parse --short HEAD 2>/dev/null || echo ?))"
+collect
+next=0
+last_monitor=$(date +%s)
+while :; do
+  # Start jobs while there is room.
+  while [ "$STOP" = 0 ] && [ "${#PIDS[@]}" -lt "$JOBS" ] && [ "$next" -lt "${#JOBS_LIST[@]}" ]; do
+    # shellcheck disable=SC2086
+    ( trap '' INT TERM; job ${JOBS_LIST[$next]} ) &
+    PIDS[$!]="${JOBS_LIST[$next]}"
+    next=$((next + 1))
+  done
+  [ "${#PIDS[@]}" -eq 0 ] && break
+  sleep 20 || true
+  for p in "${!PIDS[@]}"; do
+    if ! kill -0 "$p" 2>/dev/null; then
+      rc=0; wait "$p" || rc=$?
+      say "job '${PIDS[$p]}' ended (exit $rc)"
+      unset "PIDS[$p]"
+    fi
+  done
+  if [ $(( $(date +%s) - last_monitor )) -ge "$MONITOR_S" ] && [ "$STOP" = 0 ]; then
+    for n in default_cpp_pda default_vanilla quality_cpp_pda; do interim_eval "$n"; done
+    collect
+    last_monitor=$(date +%s)
+  fi
+done
+collect
+if [ "$STOP" = 1 ]; then say "stopped; run the same command again to continue"; exit 130; fi
+say "all done"
