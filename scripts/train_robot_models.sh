@@ -88,6 +88,7 @@ collect() {
   "$PY" "$ROOT/scripts/robot_training_report.py" --work "$WORK" --out "$RESULTS" >> "$LOGS/collect.log" 2>&1 \
     || say "report FAILED (see $LOGS/collect.log)"
 }
+logfile() { if [ "$DRY" = 1 ]; then echo /dev/stdout; else echo "$LOGS/$1.log"; fi; }
 run() {  # argv...: printed in dry runs, run niced otherwise; its pid in RUN/ so that a stop reaches it
   if [ "$DRY" = 1 ]; then printf '    %s\n' "$(printf '%q ' "$@")"; return 0; fi
   local pid rc=0
@@ -164,7 +165,7 @@ train_depth() {  # name mode width height steps batch
   run "$PADEPTH" train --data "$DATA_NAT" --train-list splits/train.txt --val-list splits/val.txt \
     --mode "$mode" --arch unet --base 16 --poolings 3 --width "$w" --height "$h" --epochs 100000 \
     --max-steps "$steps" --lr-steps "$steps" --val-every "$VAL_EVERY" --batch "$batch" "${RECIPE[@]}" \
-    --threads 1 --workers 1 --seed "$SEED" --out "$out" "${resume[@]}" >> "$LOGS/$name.log" 2>&1 || return $?
+    --threads 1 --workers 1 --seed "$SEED" --out "$out" "${resume[@]}" >> "$(logfile "$name")" 2>&1 || return $?
   [ "$DRY" = 1 ] || touch "$out.done"
 }
 
@@ -177,7 +178,7 @@ train_pose() {
     --base 16 --width 160 --height 120 --epochs 100000 --max-steps "$STEPS_POSE" --lr-steps "$STEPS_POSE" \
     --val-every "$VAL_EVERY" --batch 16 --pda --photometric all --lr-schedule cosine --warmup-steps "$WARMUP" \
     --lr "$LR" --lr-min-factor "$LR_MIN_FACTOR" --threads 1 --workers 1 --seed "$SEED" --out "$out" \
-    "${resume[@]}" >> "$LOGS/pose_regressor.log" 2>&1 || return $?
+    "${resume[@]}" >> "$(logfile pose_regressor)" 2>&1 || return $?
   [ "$DRY" = 1 ] || touch "$out.done"
 }
 
@@ -187,7 +188,7 @@ eval_depth() {  # name testset(natural|uniform) range tag
   js="$EVALS/$name--${ts}_test--$tag.json"
   [ -f "$js" ] && [ "$DRY" = 0 ] && return 0
   run "$PADEPTH" eval --model "$MODELS/$name.pt" --data "$data" --list splits/all.txt --depth-range "$range" \
-    --breakdown pitch --threads 1 --batch 8 --quiet --json "$js.tmp" >> "$LOGS/eval.log" 2>&1 || return $?
+    --breakdown pitch --threads 1 --batch 8 --quiet --json "$js.tmp" >> "$(logfile eval)" 2>&1 || return $?
   [ "$DRY" = 1 ] || mv "$js.tmp" "$js"
 }
 
