@@ -120,6 +120,23 @@ if [ "$DRY" = 0 ]; then
 fi
 if [ "$COLLECT_ONLY" = 1 ]; then collect; exit 0; fi
 
+# ---- stopping ---------------------------------------------------------------------------------------
+# Background commands of a non-interactive shell start with SIGINT ignored, so the running commands get
+# SIGTERM: padepth train / train-pose then checkpoint and exit 143, synth and eval stop (their outputs
+# are written to temporary names, so nothing half-done looks finished).
+declare -A PIDS=()
+STOP=0
+on_signal() {
+  STOP=1
+  say "stop requested: checkpointing the running trainings"
+  local f
+  for f in "$RUN"/*.pid; do
+    [ -e "$f" ] || continue
+    kill -TERM "$(basename "$f" .pid)" 2>/dev/null || true
+  done
+}
+trap on_signal INT TERM
+
 # ---- data -------------------------------------------------------------------------------------------
 make_data() {  # dir preset count seed [synth flags...]
   local dir="$1" preset="$2" count="$3" seed="$4"; shift 4
@@ -127,7 +144,7 @@ make_data() {  # dir preset count seed [synth flags...]
   say "render $preset: $count frames (seed $seed${*:+, $*}) -> $dir"
   [ "$DRY" = 1 ] || rm -rf "$dir.tmp"
   run "$PADEPTH" synth --preset "$preset" --count "$count" --seed "$seed" --threads 2 --quiet \
-    --out "$dir.tmp" --preview "$WORK/data/preview_$(basename "$dir").png" "$@"
+    --out "$dir.tmp" --preview "$WORK/data/preview_$(basename "$dir").png" "$@" || exit 130
   if [ "$DRY" = 0 ]; then
     # Every frame of the folder, for the test sets (frames.csv: id in the first column, one header row).
     tail -n +2 "$dir.tmp/frames.csv" | cut -d, -f1 > "$dir.tmp/splits/all.txt"
@@ -143,18 +160,6 @@ make_data "$TEST_NAT" interiornet "$N_TEST" 23
 make_data "$TEST_UNI" uniform "$N_TEST" 24
 
 # ---- trainings --------------------------------------------------------------------------------------
-declare -A PIDS=()
-STOP=0
-on_signal() {  # trainings get SIGINT (checkpoint, exit 130), evaluations stop (their JSON stays unwritten)
-  STOP=1
-  say "stop requested: checkpointing the running trainings"
-  local f
-  for f in "$RUN"/*.pid; do
-    [ -e "$f" ] || continue
-    kill -INT "$(basename "$f" .pid)" 2>/dev/null || true
-  done
-}
-trap on_signal INT TERM
 
 train_depth() {  # name mode width height steps batch
   local name="$1" mode="$2" w="$3" h="$4" steps="$5" batch="$6" out resume=()

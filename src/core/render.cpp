@@ -179,17 +179,23 @@ void validatePose(const Eigen::Isometry3d& T) {
   }
 }
 
-/// Screen-space ambient occlusion (RenderOptions::ambient_occlusion): 8 neighbours at a radius of about
-/// 0.1 m in the image (f * 0.1 / depth px, clamped to [2, 12]); a neighbour occludes when it is nearer
-/// by 1 to 50 cm (farther gaps are silhouettes, not creases). The pixel's linear intensity is scaled by
-/// 1 - 0.4 * occluded / 8, applied to the 8-bit values through the 2.2 gamma. Pure function of the
-/// depth and colour buffers, so it keeps the renderer deterministic for any thread count.
+/// Screen-space ambient occlusion (RenderOptions::ambient_occlusion). Four pairs of opposite
+/// neighbours (horizontal, vertical, both diagonals) at a radius of about 0.1 m in the image
+/// (f * 0.1 / depth px, clamped to [2, 12]). On a plane the inverse depth is affine in the image, so the
+/// mean inverse depth of a symmetric pair equals the pixel's; a pixel BEHIND the chord of a pair (mean
+/// inverse depth more than 1 % above its own) sits in a crease: a corner, the floor at the foot of an
+/// object. Pairs spanning more than 0.5 m of depth are silhouettes and are ignored. The linear intensity
+/// is scaled by 1 - 0.4 * creased pairs / 4, applied to the 8-bit values through the 2.2 gamma. Planes and
+/// convex edges are left unchanged. A pure function of the depth and colour buffers, so the renderer
+/// stays deterministic for any thread count.
 void applyAmbientOcclusion(const CameraIntrinsics& k, const cv::Mat& depth, cv::Mat* rgb) {
-  static const int du[8] = {1, 1, 0, -1, -1, -1, 0, 1};
-  static const int dv[8] = {0, 1, 1, 1, 0, -1, -1, -1};
+  static const int du[4] = {1, 1, 0, -1};
+  static const int dv[4] = {0, 1, 1, 1};
   static const double kDiag = 0.7071067811865476;
   const int W = depth.cols, H = depth.rows;
   const double f = 0.5 * (k.fx + k.fy);
+  float gains[5];
+  for (int i = 0; i <= 4; ++i) gains[i] = std::pow(1.0f - 0.4f * static_cast<float>(i) / 4.0f, 1.0f / 2.2f);
   for (int v = 0; v < H; ++v) {
     const float* drow = depth.ptr<float>(v);
     std::uint8_t* crow = rgb->ptr<std::uint8_t>(v);
@@ -197,18 +203,19 @@ void applyAmbientOcclusion(const CameraIntrinsics& k, const cv::Mat& depth, cv::
       const float z = drow[u];
       if (!std::isfinite(z) || z <= 0.0f) continue;
       const double r = std::min(12.0, std::max(2.0, f * 0.1 / z));
-      int occluded = 0;
-      for (int i = 0; i < 8; ++i) {
+      int creased = 0;
+      for (int i = 0; i < 4; ++i) {
         const double scale = (du[i] != 0 && dv[i] != 0) ? kDiag : 1.0;
-        const int uu = u + static_cast<int>(std::lround(du[i] * r * scale));
-        const int vv = v + static_cast<int>(std::lround(dv[i] * r * scale));
-        if (uu < 0 || vv < 0 || uu >= W || vv >= H) continue;
-        const float zn = depth.ptr<float>(vv)[uu];
-        const float gap = z - zn;
-        if (std::isfinite(zn) && gap > 0.01f && gap < 0.5f) ++occluded;
+        const int ou = static_cast<int>(std::lround(du[i] * r * scale));
+        const int ov = static_cast<int>(std::lround(dv[i] * r * scale));
+        if (u - ou < 0 || u + ou < 0 || u - ou >= W || u + ou >= W || v - ov < 0 || v + ov >= H) continue;
+        const float za = depth.ptr<float>(v + ov)[u + ou], zb = depth.ptr<float>(v - ov)[u - ou];
+        if (!std::isfinite(za) || !std::isfinite(zb) || za <= 0.0f || zb <= 0.0f) continue;
+        if (std::abs(za - z) > 0.5f || std::abs(zb - z) > 0.5f) continue;
+        if (0.5 * (1.0 / za + 1.0 / zb) * z > 1.01) ++creased;
       }
-      if (occluded == 0) continue;
-      const float gain = std::pow(1.0f - 0.4f * static_cast<float>(occluded) / 8.0f, 1.0f / 2.2f);
+      if (creased == 0) continue;
+      const float gain = gains[creased];
       for (int c = 0; c < 3; ++c) {
         crow[3 * u + c] = static_cast<std::uint8_t>(std::lround(crow[3 * u + c] * gain));
       }

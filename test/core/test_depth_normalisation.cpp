@@ -128,9 +128,9 @@ TEST(DepthRange, LogNormalisationEndpointsAndRoundTrip) {
   EXPECT_NEAR(r.normalise(10.0), 1.0, 1e-15);
   // The geometric mean sqrt(0.25 * 10) = 1.581 m is the middle of the output range.
   EXPECT_NEAR(r.normalise(std::sqrt(2.5)), 0.0, 1e-15);
-  // Hand value: 1 m -> (ln 4 / ln 40 - 0.5) * 2 = -0.248392...
+  // Hand value: 1 m -> (ln 4 / ln 40 - 0.5) * 2 = (1.3862944 / 3.6888795 - 0.5) * 2 = -0.2483927.
   EXPECT_NEAR(r.normalise(1.0), (std::log(4.0) / std::log(40.0) - 0.5) * 2.0, 1e-15);
-  EXPECT_NEAR(r.normalise(1.0), -0.2483916, 1e-7);
+  EXPECT_NEAR(r.normalise(1.0), -0.2483927, 1e-7);
   double worst = 0.0;
   for (double y = 0.2; y <= 12.0; y += 0.0137) {
     worst = std::max(worst, std::abs(r.denormalise(r.normalise(y)) - y) / y);

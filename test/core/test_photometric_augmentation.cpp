@@ -2,6 +2,7 @@
 // colours within a bound, and the error paths. Fixture: a 96x72 frame rendered by the core generator
 // (real textures and edges, so blur, noise and JPEG have something to act on).
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -85,12 +86,13 @@ TEST(PhotometricAugmentation, DeterministicPerKey) {
 
 TEST(PhotometricAugmentation, EachOperationChangesColoursWithinABound) {
   const cv::Mat rgb = renderedFrame();
-  // Bounds in mean 8-bit levels at the default strengths over 20 keys. Measured maxima: vignetting
-  // ~9, blur ~4, motion blur ~7, noise ~3, white balance ~9, colour ~30, gamma ~25, jpeg ~3. The bound
-  // is about 1.5x that: a strength bug (e.g. a range x255) exceeds it by far.
-  const std::pair<const char*, double> bounds[] = {{"vignetting", 15}, {"blur", 8},  {"motion_blur", 12},
-                                                   {"noise", 6},       {"white_balance", 15}, {"colour", 45},
-                                                   {"gamma", 40},      {"jpeg", 6}};
+  // Bounds in mean 8-bit levels at the default strengths over 20 keys. Measured maxima (the test prints
+  // them): vignetting 12.3, blur 2.0, motion blur 3.5, noise 7.5, white balance 8.0, colour 38.3,
+  // gamma 28.4, jpeg 3.1. The bounds are about 1.5x that: a strength bug (e.g. a range x255) exceeds
+  // them by far.
+  const std::pair<const char*, double> bounds[] = {{"vignetting", 18}, {"blur", 4},   {"motion_blur", 6},
+                                                   {"noise", 11},      {"white_balance", 12}, {"colour", 55},
+                                                   {"gamma", 42},      {"jpeg", 5}};
   for (const auto& [op, bound] : bounds) {
     const pad::PhotometricOptions o = only(op);
     double worst = 0.0, least = 1e9;
@@ -99,6 +101,7 @@ TEST(PhotometricAugmentation, EachOperationChangesColoursWithinABound) {
       worst = std::max(worst, d);
       least = std::min(least, d);
     }
+    std::printf("photometric %-13s mean |change| over 20 keys: %.2f - %.2f levels\n", op, least, worst);
     EXPECT_LE(worst, bound) << op;
     EXPECT_GT(worst, 0.3) << op << " never changed the image";
   }

@@ -28,9 +28,9 @@ struct RenderOptions {
   std::uint64_t frame_id = 0;  ///< keys the sensor noise together with the scene's seed and id
   double exposure = 1.0;       ///< linear gain applied before the gamma
   bool shading = true;         ///< false: flat albedo (no lights), for debugging textures
-  /// Screen-space ambient occlusion from the depth buffer (`synth --realism ao`): a pixel is darkened
-  /// by up to 40 % by the fraction of 8 neighbours (at ~0.1 m, 2-12 px) that are nearer to the camera by
-  /// 1-50 cm, i.e. creases, corners and the floor at the foot of objects. Off: today's look.
+  /// Screen-space ambient occlusion from the depth buffer (`synth --realism ao`): a pixel lying behind
+  /// the chord of opposite neighbours at ~0.1 m (a crease: corners, the floor at the foot of objects) is
+  /// darkened by up to 40 %; planes and convex edges are unchanged (render.cpp). Off: today's look.
   bool ambient_occlusion = false;
 };
 
