@@ -132,7 +132,7 @@ struct Baseline {
 };
 
 Baseline averageDepthMap(const DatasetReader& reader, const std::vector<std::size_t>& rows, const ModelInputSpec& spec,
-                         const std::string& list_path) {
+                         const DepthRange& range, const std::string& list_path) {
   cv::Mat sum(spec.height, spec.width, CV_64FC1, cv::Scalar(0.0));
   cv::Mat count(spec.height, spec.width, CV_64FC1, cv::Scalar(0.0));
   for (std::size_t row : rows) {
@@ -144,7 +144,7 @@ Baseline averageDepthMap(const DatasetReader& reader, const std::vector<std::siz
       double* sp = sum.ptr<double>(v);
       double* cp = count.ptr<double>(v);
       for (int u = 0; u < d.cols; ++u) {
-        if (isValidDepthTarget(dp[u])) {
+        if (range.isValidTarget(dp[u])) {
           sp[u] += dp[u];
           cp[u] += 1.0;
         }
@@ -191,6 +191,9 @@ std::string fileName(const std::string& path) { return fs::path(path).filename()
 
 struct EvalRun {
   std::string model_path;
+  double depth_min_m = 1.0;          // the scored ground-truth range, m
+  double depth_max_m = 10.0;
+  std::string depth_range_source;    // "contract" | "--depth-range"
   std::string data_dir;
   std::string list_path;
   std::string dataset_id;
@@ -210,6 +213,12 @@ struct EvalRun {
   // Pose regressor errors against the truth (predicted source only): sums of |error|.
   double pose_err_pitch = 0.0, pose_err_roll = 0.0, pose_err_height = 0.0;
 };
+
+std::string fmtRange(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
 
 std::string markdownReport(const EvalRun& run, const ModelContract& contract, const DepthMetricsResult& r,
                            const DepthMetricsResult* unaligned, const Baseline* baseline, const DepthMetricsResult* br,
@@ -258,8 +267,10 @@ std::string markdownReport(const EvalRun& run, const ModelContract& contract, co
   }
   o << "- breakdown: by the TRUE " << poseAxisName(run.axis) << " (bins of "
     << (run.axis == PoseAxis::kPitch ? "10 deg" : run.axis == PoseAxis::kRoll ? "5 deg" : "0.1 m") << ")\n";
-  o << "- evaluated: ground truth finite and within [1, 10] m at its own resolution; depth outside that "
-       "range cannot be predicted and is not scored\n\n";
+  o << "- evaluated: ground truth finite and within [" << fmtRange(run.depth_min_m) << ", "
+    << fmtRange(run.depth_max_m) << "] m (" << (run.depth_range_source == "contract" ? "the model's range" : "--depth-range")
+    << ") at its own resolution; the model predicts " << contract.depthRange().describe()
+    << "; depth outside the evaluated range is not scored\n\n";
 
   o << "## Metrics\n\nPooled = over all scored pixels of the test set (the headline, as in the paper); "
        "per-image mean = each frame's metric, then the mean over frames.\n\n";
@@ -441,6 +452,14 @@ DatasetEvalOutput evaluateDataset(const DatasetEvalOptions& opt) {
   floor_options.min_depth_m = contract.depth_min_m;
   floor_options.max_depth_m = contract.depth_max_m;
   run.threads = setTorchThreads(opt.threads);
+  run.depth_min_m = contract.depth_min_m;
+  run.depth_max_m = contract.depth_max_m;
+  run.depth_range_source = "contract";
+  if (opt.depth_range_set) {
+    run.depth_min_m = opt.depth_min_m;
+    run.depth_max_m = opt.depth_max_m;
+    run.depth_range_source = "--depth-range";
+  }
 
   const std::shared_ptr<const DatasetReader> reader = openDataset(run.data_dir, "data");
   run.dataset_id = datasetIdFromMeta(reader->meta());
@@ -495,7 +514,7 @@ DatasetEvalOutput evaluateDataset(const DatasetEvalOptions& opt) {
       }
     }
     const std::vector<std::size_t> brows = listedRows(*breader, bids, blist);
-    baseline.reset(new Baseline(averageDepthMap(*breader, brows, spec, blist)));
+    baseline.reset(new Baseline(averageDepthMap(*breader, brows, spec, contract.depthRange(), blist)));
     baseline->data_dir = bdir;
   }
 
@@ -505,7 +524,8 @@ DatasetEvalOutput evaluateDataset(const DatasetEvalOptions& opt) {
   const std::size_t per_sample = builder.floatCount();
   const std::size_t out_per_sample = static_cast<std::size_t>(spec.width) * spec.height;
   std::vector<float> input(per_sample * run.batch), output(out_per_sample * run.batch);
-  DepthMetricsAccumulator acc, base_acc, unaligned_acc;
+  DepthMetricsAccumulator acc(run.depth_min_m, run.depth_max_m), base_acc(run.depth_min_m, run.depth_max_m),
+      unaligned_acc(run.depth_min_m, run.depth_max_m);
   const bool aligning = run.align != EvalAlignment::kNone;
   json frames_json = json::array();
   std::vector<double> scales;
@@ -564,7 +584,7 @@ DatasetEvalOutput evaluateDataset(const DatasetEvalOptions& opt) {
           alignedDepth(raw, geometry[i], contract, run.align, chunk[i].depth, given[i], floor_options, &fa);
       // Binning by the TRUE pose, whatever the model was given.
       acc.addFrame(depth, chunk[i].depth, rec.pose);
-      DepthMetricsAccumulator one;
+      DepthMetricsAccumulator one(run.depth_min_m, run.depth_max_m);
       one.addFrame(depth, chunk[i].depth, rec.pose);
       const DepthMetricsGroup g = one.result().overall;
       json fj = {{"id", rec.id},
@@ -599,7 +619,7 @@ DatasetEvalOutput evaluateDataset(const DatasetEvalOptions& opt) {
       if (baseline) {
         const cv::Mat bdepth = depthToSource(baseline->mean_depth, geometry[i]);
         base_acc.addFrame(bdepth, chunk[i].depth, rec.pose);
-        DepthMetricsAccumulator bone;
+        DepthMetricsAccumulator bone(run.depth_min_m, run.depth_max_m);
         bone.addFrame(bdepth, chunk[i].depth, rec.pose);
         fj["baseline_metrics"] = depthErrorMetricsToJson(bone.result().overall.pooled);
       }
@@ -680,6 +700,10 @@ DatasetEvalOutput evaluateDataset(const DatasetEvalOptions& opt) {
                    {"valid_pixels", res.overall.valid_pixels},
                    {"covered_pixels", res.overall.covered_pixels}};
   out["metrics"] = res.toJson();
+  out["depth_range"] = {{"evaluated_m", {run.depth_min_m, run.depth_max_m}},
+                        {"source", run.depth_range_source},
+                        {"model_m", {contract.depth_min_m, contract.depth_max_m}},
+                        {"model_normalisation", depthNormalisationName(contract.depth_normalisation)}};
   if (aligning) {
     std::vector<double> s = scales;
     json median_scale;
@@ -698,8 +722,8 @@ DatasetEvalOutput evaluateDataset(const DatasetEvalOptions& opt) {
   if (contract.isRelative()) out["counts"]["invalid_output_pixels"] = run.invalid_output_pixels;
   if (baseline) {
     out["baseline"] = {{"kind", "average_depth_map"},
-                       {"description", "per-pixel mean of the training frames' valid depth (finite, in [1, 10] m) "
-                                       "at the model's input size, resized back to each test frame"},
+                       {"description", "per-pixel mean of the training frames' valid depth (finite, in the model's "
+                                       "range) at the model's input size, resized back to each test frame"},
                        {"data", baseline->data_dir},
                        {"list", baseline->list_path},
                        {"training_frames", baseline->frames},

@@ -11,7 +11,7 @@
 // centre crop). Metrics come from the core DepthMetricsAccumulator only.
 //
 // Blind models (pose encoding "blind": the CPP map alone) are compared with the average-depth-map
-// baseline: the per-pixel mean of the training frames' valid depth (finite, in [1, 10] m) at the
+// baseline: the per-pixel mean of the training frames' valid depth (finite, in the model's range) at the
 // model's input size (same centre crop and nearest-exact resize as the training targets), resized back
 // to each test frame like a prediction.
 //
@@ -99,6 +99,10 @@ struct DatasetEvalOptions {
   int threads = 0;
   int batch = 8;
   EvalAlignment align = EvalAlignment::kNone;
+  /// Scored ground-truth range: the contract's unless set (--depth-range), m.
+  bool depth_range_set = false;
+  double depth_min_m = 1.0;
+  double depth_max_m = 10.0;
   FloorAlignmentOptions floor;       ///< depth range filled from the contract
   bool progress = false;             ///< progress line on stderr
   std::ostream* log = nullptr;       ///< notes and warnings ("padepth eval: ..."); null: none

@@ -18,6 +18,7 @@
 
 #include "cli.h"
 #include "pose_aware_depth/core/breakdown_plot.h"
+#include "pose_aware_depth/core/depth_normalisation.h"
 #include "pose_aware_depth/core/error.h"
 #include "pose_aware_depth/inference/dataset_evaluation.h"
 
@@ -96,14 +97,19 @@ int runEval(const std::vector<std::string>& args) {
               "none")
       .option("threads", "N", "LibTorch intra-op threads (0: one per core)", "0")
       .option("batch", "N", "frames per forward pass", "8")
+      .option("depth-range", "MIN,MAX",
+              "score ground truth in [MIN, MAX] m (default: the model contract's range, [1, 10] m for the paper's "
+              "models, [0.25, 10] m for the robot models); e.g. 1,10 to compare with the paper's tables, 0.25,1 "
+              "for the near range on its own")
       .flag("quiet", "no progress line on stderr");
   p.epilog(
-      "Metrics (CONVENTIONS.md): on pixels whose ground truth is finite and within [1, 10] m, at the ground\n"
+      "Metrics (CONVENTIONS.md): on pixels whose ground truth is finite and within the evaluated range (the\n"
+      "model's own, or --depth-range; the JSON's depth_range says which), at the ground\n"
       "truth's resolution (predictions are resized back; NaN outside the model's centre crop). Non-finite\n"
       "predictions lower the coverage and are not scored; frames without a valid pixel are skipped and\n"
       "counted. Pooled over all pixels is the headline (as in the paper); per-image means are reported beside.\n"
       "Breakdowns always bin by the TRUE pose (frames.csv), also with noisy or predicted poses.\n"
-      "Depth outside [1, 10] m cannot be predicted by these models.\n\n"
+      "Depth outside the model's range cannot be predicted by it.\n\n"
       "Relative models (output kind relative_depth / relative_inverse_depth, scripts/wrap_model.py) need\n"
       "--align: lsq fits scale (depth) or scale and shift in inverse depth per image from the ground truth,\n"
       "median matches medians (and, for inverse depth, mean absolute deviations); both measure structure\n"
@@ -155,6 +161,16 @@ int runEval(const std::vector<std::string>& args) {
   if (seed < 0) throw cli::UsageError("--noise-seed must be >= 0");
   run.noise.seed = static_cast<std::uint64_t>(seed);
   run.batch = p.integer("batch");
+  if (p.isSet("depth-range")) {
+    try {
+      const DepthRange r = parseDepthRangeText(p.str("depth-range"), DepthNormalisation::kLinear, "--depth-range");
+      run.depth_range_set = true;
+      run.depth_min_m = r.min_m;
+      run.depth_max_m = r.max_m;
+    } catch (const InputError& e) {
+      throw cli::UsageError(e.what());
+    }
+  }
   if (run.batch < 1) throw cli::UsageError("--batch must be >= 1");
   run.threads = p.integer("threads");
   if (run.threads < 0) throw cli::UsageError("--threads must be >= 0 (0: one per core)");
