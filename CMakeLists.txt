@@ -77,6 +77,17 @@ if(PADEPTH_WITH_TORCH)
     PUBLIC pose_aware_depth_core nlohmann_json::nlohmann_json
     PRIVATE ${TORCH_LIBRARIES})
   target_compile_options(pose_aware_depth_inference PRIVATE ${PADEPTH_WARNINGS})
+  # Data-parallel training (c10d, src/inference/distributed.cpp): ProcessGroupGloo is declared only
+  # with USE_C10D_GLOO and lives in libgloo (libgloo-dev); NCCL only with a CUDA LibTorch
+  # (-DTorch_DIR=<libtorch>/share/cmake/Torch).
+  find_library(PADEPTH_GLOO_LIBRARY gloo)
+  target_compile_definitions(pose_aware_depth_inference PRIVATE USE_C10D_GLOO)
+  if(PADEPTH_GLOO_LIBRARY)
+    target_link_libraries(pose_aware_depth_inference PRIVATE ${PADEPTH_GLOO_LIBRARY})
+  endif()
+  if(TORCH_CUDA_LIBRARIES)
+    target_compile_definitions(pose_aware_depth_inference PRIVATE USE_C10D_NCCL PADEPTH_WITH_NCCL)
+  endif()
   # Only the trainer looks up scripts/make_models.py in the source tree; the define stays on its one
   # file so the other translation units do not depend on where the source lies (ccache hits across
   # checkouts).

@@ -5,6 +5,7 @@
 # Models. model_path defaults to $(find pose_aware_depth)/models/default_cpp_pda.pt (set by the launch
 # file); pose_model_path is needed only for pose_source predicted.
 pose_model_path: ""
+device: cpu                 # cpu | cuda | cuda:N (CUDA needs a CUDA LibTorch, -DTorch_DIR=...)
 num_threads: 0              # LibTorch intra-op threads; 0 = one per core. Process-wide: every nodelet
                             # in one manager shares LibTorch's pool (the last one loaded sets it).
 

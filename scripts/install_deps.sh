@@ -11,7 +11,7 @@ PKGS=(
   libsensor-msgs-dev libstd-msgs-dev libgeometry-msgs-dev libdiagnostic-updater-dev
   libdiagnostic-msgs-dev libtf2-ros-dev libtf2-eigen-dev libtf2-geometry-msgs-dev libtf2-msgs-dev
   libmessage-filters-dev librosbag-dev librostest-dev libgtest-dev libbenchmark-dev
-  libtorch-dev libopencv-dev libeigen3-dev nlohmann-json3-dev
+  libtorch-dev libgloo-dev libopencv-dev libeigen3-dev nlohmann-json3-dev
   python3-rostest python3-roslaunch python3-rostopic python3-rosnode python3-rosservice
   python3-rosbag python3-rospy python3-tf2-msgs python3-nodelet rosbash python3-numpy python3-torch
   libdepth-image-proc-dev

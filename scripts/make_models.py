@@ -11,6 +11,9 @@ Architectures:
            2x2 max-poolings, widths base * 2^level, two 3x3 conv + BatchNorm + ReLU per level,
            bilinear upsampling + concatenation on the way up. Input sides must divide by 2^poolings.
   compact  the same topology with depthwise-separable 3x3 convolutions (a robot-CPU variant).
+  unet_gn  the unet with GroupNorm (4 groups) instead of BatchNorm: no running statistics, so
+           data-parallel training with per-rank batch B on N ranks computes what one process does
+           with batch N x B (the distributed tests use it).
   posenet  a ResNet18-style regressor RGB -> (pitch, roll, height), for CPP_pred.
 
 Examples:
@@ -38,7 +41,15 @@ ENCODING_CHANNELS = {
 }
 
 
-def conv_block(cin, cout, separable):
+def norm(cout, group_norm):
+    return nn.GroupNorm(4 if cout % 4 == 0 else 1, cout) if group_norm else nn.BatchNorm2d(cout)
+
+
+def conv_block(cin, cout, separable, group_norm=False):
+    if group_norm:
+        return nn.Sequential(
+            nn.Conv2d(cin, cout, 3, padding=1, bias=False), norm(cout, True), nn.ReLU(inplace=True),
+            nn.Conv2d(cout, cout, 3, padding=1, bias=False), norm(cout, True), nn.ReLU(inplace=True))
     if separable:
         return nn.Sequential(
             nn.Conv2d(cin, cin, 3, padding=1, groups=cin, bias=False),
@@ -51,14 +62,15 @@ def conv_block(cin, cout, separable):
 
 
 class UNet(nn.Module):
-    def __init__(self, in_channels: int, base: int, poolings: int, separable: bool):
+    def __init__(self, in_channels: int, base: int, poolings: int, separable: bool,
+                 group_norm: bool = False):
         super().__init__()
         widths = [base * (2 ** i) for i in range(poolings + 1)]
         # The first block is always a full convolution: it is the layer CPP changes (one more input).
-        self.down = nn.ModuleList([conv_block(in_channels, widths[0], False)] +
-                                  [conv_block(widths[i - 1], widths[i], separable)
+        self.down = nn.ModuleList([conv_block(in_channels, widths[0], False, group_norm)] +
+                                  [conv_block(widths[i - 1], widths[i], separable, group_norm)
                                    for i in range(1, poolings + 1)])
-        self.up = nn.ModuleList([conv_block(widths[i + 1] + widths[i], widths[i], separable)
+        self.up = nn.ModuleList([conv_block(widths[i + 1] + widths[i], widths[i], separable, group_norm)
                                  for i in reversed(range(poolings))])
         self.head = nn.Conv2d(widths[0], 1, 1)
 
@@ -137,7 +149,8 @@ def build(args):
             sys.exit("make_models.py: --width %d and --height %d must divide by 2^poolings = %d"
                      % (args.width, args.height, div))
         layout = ENCODING_CHANNELS[args.encoding]
-        model = UNet(len(layout), args.base, args.poolings, args.arch == "compact")
+        model = UNet(len(layout), args.base, args.poolings, args.arch == "compact",
+                     args.arch == "unet_gn")
         contract = {
             "format": CONTRACT_FORMAT, "kind": "depth",
             "architecture": {"name": args.arch, "base_width": args.base, "poolings": args.poolings},
@@ -167,7 +180,7 @@ def build(args):
 
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--arch", choices=["unet", "compact", "posenet"], default="unet")
+    p.add_argument("--arch", choices=["unet", "compact", "unet_gn", "posenet"], default="unet")
     p.add_argument("--encoding", choices=sorted(ENCODING_CHANNELS), default="cpp",
                    help="pose channels beside RGB (depth models only)")
     p.add_argument("--width", type=int, default=160, help="model input width, pixels")

@@ -11,6 +11,7 @@
 #include <torch/script.h>
 
 #include "pose_aware_depth/core/model_input.h"
+#include "pose_aware_depth/inference/distributed.h"
 #include "torch_model_io.h"
 
 namespace pose_aware_depth {
@@ -25,13 +26,17 @@ struct DepthPredictor::Impl {
   std::string path;
   ModelContract contract;
   torch::jit::Module module;
+  torch::Device device{torch::kCPU};  ///< set from the constructor's device name
   std::unique_ptr<ModelInputBuilder> builder;
   std::vector<float> input;
 };
 
-DepthPredictor::DepthPredictor(const std::string& model_path, double ceiling_m) : impl_(new Impl) {
+DepthPredictor::DepthPredictor(const std::string& model_path, double ceiling_m, const std::string& device)
+    : impl_(new Impl) {
   impl_->path = model_path;
-  impl_->module = loadModelWithContract(model_path, &impl_->contract);
+  // "cuda" under a launcher means this rank's GPU, cuda:LOCAL_RANK.
+  impl_->device = parseTorchDevice(device, device == "cuda" ? distributedEnvFromEnvironment().local_rank : 0);
+  impl_->module = loadModelWithContract(model_path, &impl_->contract, impl_->device);
   const ModelContract& c = impl_->contract;
   if (!c.isDepth()) {
     throw ModelLoadError("model '" + model_path + "' is a pose model (its contract says kind 'pose'); "
@@ -42,7 +47,7 @@ DepthPredictor::DepthPredictor(const std::string& model_path, double ceiling_m) 
   torch::NoGradGuard no_grad;
   torch::Tensor y;
   try {
-    y = impl_->module.forward({torch::zeros({1, c.input_channels, c.input_height, c.input_width})}).toTensor();
+    y = impl_->module.forward({torch::zeros({1, c.input_channels, c.input_height, c.input_width}, torch::TensorOptions().device(impl_->device))}).toTensor();
   } catch (const std::exception& e) {
     std::string why = e.what();
     why = why.substr(0, why.find('\n'));
@@ -61,7 +66,7 @@ DepthPredictor::DepthPredictor(const std::string& model_path, double ceiling_m) 
   // TorchScript's profiling executor runs the graph unoptimised, then profiles, then optimises:
   // the first forwards are 5-15x slower than the steady state. Pay them here, not on a live frame.
   for (int i = 1; i < kWarmupForwards; ++i) {
-    impl_->module.forward({torch::zeros({1, c.input_channels, c.input_height, c.input_width})});
+    impl_->module.forward({torch::zeros({1, c.input_channels, c.input_height, c.input_width}, torch::TensorOptions().device(impl_->device))});
   }
   ModelInputSpec spec = c.inputSpec();
   if (std::isfinite(ceiling_m) && ceiling_m > 0.0) spec.ceiling_m = ceiling_m;
@@ -81,8 +86,8 @@ void DepthPredictor::forwardNormalised(const float* input, int count, float* out
   // from_blob does not copy; the caller's buffer outlives the forward.
   torch::Tensor x = torch::from_blob(const_cast<float*>(input),
                                      {count, c.input_channels, c.input_height, c.input_width},
-                                     torch::kFloat32);
-  torch::Tensor y = impl_->module.forward({x}).toTensor().contiguous();
+                                     torch::kFloat32).to(impl_->device);
+  torch::Tensor y = impl_->module.forward({x}).toTensor().cpu().contiguous();
   std::memcpy(output, y.data_ptr<float>(), sizeof(float) * static_cast<size_t>(count) * c.input_height *
                                                c.input_width);
 }

@@ -21,7 +21,7 @@ struct PoseRegressor::Impl {
 };
 
 PoseRegressor::PoseRegressor(const std::string& model_path) : impl_(new Impl) {
-  impl_->module = loadModelWithContract(model_path, &impl_->contract);
+  impl_->module = loadModelWithContract(model_path, &impl_->contract, torch::Device(torch::DeviceType::CPU));
   const ModelContract& c = impl_->contract;
   if (c.kind != ModelKind::kPose) {
     throw ModelLoadError("model '" + model_path + "' is a depth model, not a pose regressor (contract kind "

@@ -7,7 +7,8 @@
 
 namespace pose_aware_depth {
 
-torch::jit::Module loadModelWithContract(const std::string& path, ModelContract* contract) {
+torch::jit::Module loadModelWithContract(const std::string& path, ModelContract* contract,
+                                         const torch::Device& device) {
   struct stat st;
   if (path.empty()) throw ModelLoadError("model path is empty: give the path of a .pt model");
   if (stat(path.c_str(), &st) != 0) {
@@ -22,7 +23,7 @@ torch::jit::Module loadModelWithContract(const std::string& path, ModelContract*
   torch::jit::ExtraFilesMap extra{{ModelContract::kExtraFileName, ""}};
   torch::jit::Module module;
   try {
-    module = torch::jit::load(path, torch::kCPU, extra);
+    module = torch::jit::load(path, device, extra);
   } catch (const std::exception& e) {
     std::string why = e.what();
     const size_t nl = why.find('\n');

@@ -30,6 +30,8 @@
 #include "pose_aware_depth/core/perspective_augmentation.h"
 #include "pose_aware_depth/core/resampling_weights.h"
 #include "pose_aware_depth/inference/depth_predictor.h"
+#include "distributed_group.h"
+#include "pose_aware_depth/inference/distributed.h"
 #include "torch_model_io.h"
 #include "training_pipeline.h"
 
@@ -75,9 +77,9 @@ std::string hex64(std::uint64_t v) {
 /// the optimised graph is no faster for these convolutional models.
 using PlainInterpreter = torch::jit::GraphOptimizerEnabledGuard;
 
-/// Training runs on the CPU (explicitly: modules are loaded to and batches wrap CPU memory).
-const torch::Device kDevice(torch::kCPU);
-const torch::TensorOptions kCpuFloat = torch::TensorOptions().dtype(torch::kFloat32).device(kDevice);
+/// The pipeline's batches live in host memory; they are wrapped with this and moved to the training
+/// device (a no-op on the CPU).
+const torch::TensorOptions kHostFloat = torch::TensorOptions().dtype(torch::kFloat32);
 
 // ---- module state -----------------------------------------------------------------------------------
 
@@ -115,7 +117,7 @@ void restore(torch::jit::Module& m, const std::vector<torch::Tensor>& state, con
 std::uint64_t digest(const std::vector<torch::Tensor>& state) {
   std::uint64_t h = 1469598103934665603ULL;
   for (const torch::Tensor& t0 : state) {
-    const torch::Tensor t = t0.contiguous();
+    const torch::Tensor t = t0.cpu().contiguous();
     const unsigned char* p = static_cast<const unsigned char*>(t.data_ptr());
     const std::size_t n = t.numel() * t.element_size();
     for (std::size_t i = 0; i < n; ++i) {
@@ -242,7 +244,7 @@ std::string modesForEncoding(PoseEncoding e) {
 
 /// The module must fit the task and mode: kind, pose encoding, and the output shape on a 2-sample batch.
 void checkModule(torch::jit::Module& module, const ModelContract& c, const TrainOptions& o,
-                 const std::string& path) {
+                 const std::string& path, const torch::Device& device) {
   if (o.task == TrainTask::kDepth) {
     if (!c.isDepth()) {
       throw ModelLoadError("model '" + path + "' is a pose model (contract kind 'pose'); `padepth train` "
@@ -266,7 +268,8 @@ void checkModule(torch::jit::Module& module, const ModelContract& c, const Train
   torch::NoGradGuard no_grad;
   torch::Tensor y;
   try {
-    y = module.forward({torch::zeros({2, c.input_channels, c.input_height, c.input_width}, kCpuFloat)}).toTensor();
+    y = module.forward({torch::zeros({2, c.input_channels, c.input_height, c.input_width},
+                                     kHostFloat.device(device))}).toTensor();
   } catch (const std::exception& e) {
     throw ModelLoadError("model '" + path + "': forward on a 2x" + std::to_string(c.input_channels) + "x" +
                          std::to_string(c.input_height) + "x" + std::to_string(c.input_width) +
@@ -379,6 +382,11 @@ struct Trainer::Impl {
   training::AugmentConfig aug;
   std::unique_ptr<WeightedIndexSampler> rs;
   int threads = 1;
+  torch::Device device{torch::kCPU};  ///< replaced by --device in the constructor
+  /// Data parallel (null: one process). rank / world describe the run either way.
+  DistributedSession::Impl* dist = nullptr;
+  int rank = 0;
+  int world = 1;
 
   // Bookkeeping, all in the checkpoint. Random streams need none: every one is keyed by (seed, epoch,
   // frame, draw), so the position (epoch, batch_in_epoch) is the whole RNG state.
@@ -393,8 +401,10 @@ struct Trainer::Impl {
   std::int64_t last_val_step = -1;
   double wall_before_s = 0.0;       ///< wall time of earlier runs (before a resume)
 
+  /// Frames per optimiser step over all ranks.
+  std::int64_t globalBatch() const { return static_cast<std::int64_t>(opt.batch) * world; }
   std::int64_t batchesPerEpoch() const {
-    return (static_cast<std::int64_t>(data.train->size()) + opt.batch - 1) / opt.batch;
+    return (static_cast<std::int64_t>(data.train->size()) + globalBatch() - 1) / globalBatch();
   }
   nlohmann::json fingerprint() const;
   nlohmann::json record(bool complete, double wall_s) const;
@@ -406,6 +416,14 @@ struct Trainer::Impl {
   void writeCheckpoint(double wall_s);
   void loadCheckpoint();
   void forward(const float* input, int count, float* output);
+  // Data parallel (trainer_distributed.cpp).
+  void joinGroup();
+  nlohmann::json distributedRecord() const;
+  void syncGradients(torch::Tensor* loss_share);
+  void syncBuffers();
+  bool anyRank(bool flag, const char* what);
+  void reduceSums(double* values, int n, const char* what);
+  bool writer() const { return rank == 0; }
 };
 
 nlohmann::json Trainer::Impl::fingerprint() const {
@@ -468,6 +486,8 @@ nlohmann::json Trainer::Impl::record(bool complete, double wall_s) const {
   r["seed"] = opt.seed;
   r["threads"] = threads;
   r["dataset"] = data.record;
+  r["distributed"] = distributedRecord();
+  r["device"] = device.str();
   nlohmann::json v = best_metrics.is_object() ? best_metrics : nlohmann::json::object();
   v["step"] = best_step;
   v["epoch"] = best_epoch;
@@ -498,9 +518,11 @@ std::vector<training::BatchJobs> Trainer::Impl::epochPlan(int e) const {
                  true};
     }
   }
+  // Global batches (batch x world size frames); each rank trains on its shard (shardOfBatch).
+  const std::size_t gb = static_cast<std::size_t>(globalBatch());
   std::vector<BatchJobs> batches;
-  for (std::size_t i = 0; i < n; i += static_cast<std::size_t>(opt.batch)) {
-    batches.emplace_back(jobs.begin() + i, jobs.begin() + std::min(n, i + static_cast<std::size_t>(opt.batch)));
+  for (std::size_t i = 0; i < n; i += gb) {
+    batches.emplace_back(jobs.begin() + i, jobs.begin() + std::min(n, i + gb));
   }
   return batches;
 }
@@ -508,7 +530,9 @@ std::vector<training::BatchJobs> Trainer::Impl::epochPlan(int e) const {
 std::vector<training::BatchJobs> Trainer::Impl::valPlan() const {
   std::vector<training::BatchJobs> batches;
   const std::size_t n = data.val->size();
-  for (std::size_t i = 0; i < n; i += static_cast<std::size_t>(opt.batch)) {
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < n; i += static_cast<std::size_t>(opt.batch), ++k) {
+    if (static_cast<int>(k % static_cast<std::size_t>(world)) != rank) continue;  // sharded, then reduced
     training::BatchJobs b;
     for (std::size_t j = i; j < std::min(n, i + static_cast<std::size_t>(opt.batch)); ++j) b.push_back({j, 0, false});
     batches.push_back(b);
@@ -529,21 +553,29 @@ ValResult Trainer::Impl::validate() {
   double sums[3] = {0.0, 0.0, 0.0};
   std::int64_t n = 0;
   while (pipe.next(&b, &waited)) {
-    torch::Tensor x = torch::from_blob(b.input.data(), {b.count, C, H, W}, kCpuFloat);
+    torch::Tensor x = torch::from_blob(b.input.data(), {b.count, C, H, W}, kHostFloat).to(device);
     torch::Tensor y = module.forward({x}).toTensor();
     if (opt.task == TrainTask::kDepth) {
-      torch::Tensor t = torch::from_blob(b.target.data(), {b.count, 1, H, W}, kCpuFloat);
-      torch::Tensor m = torch::from_blob(b.mask.data(), {b.count, 1, H, W}, kCpuFloat);
+      torch::Tensor t = torch::from_blob(b.target.data(), {b.count, 1, H, W}, kHostFloat).to(device);
+      torch::Tensor m = torch::from_blob(b.mask.data(), {b.count, 1, H, W}, kHostFloat).to(device);
       sum += ((y - t).abs() * m).sum(torch::kDouble).item<double>();
       pixels += b.valid_pixels;
     } else {
-      torch::Tensor t = torch::from_blob(b.target.data(), {b.count, 3}, kCpuFloat);
-      torch::Tensor e = (y - t).abs().sum(0, false, torch::kDouble).contiguous();
+      torch::Tensor t = torch::from_blob(b.target.data(), {b.count, 3}, kHostFloat).to(device);
+      torch::Tensor e = (y - t).abs().sum(0, false, torch::kDouble).cpu().contiguous();
       for (int k = 0; k < 3; ++k) sums[k] += e[k].item<double>();
       n += b.count;
     }
   }
   module.train();
+  if (dist) {
+    double v[6] = {sum, static_cast<double>(pixels), sums[0], sums[1], sums[2], static_cast<double>(n)};
+    reduceSums(v, 6, "validation");
+    sum = v[0];
+    pixels = static_cast<std::int64_t>(v[1]);
+    for (int k = 0; k < 3; ++k) sums[k] = v[2 + k];
+    n = static_cast<std::int64_t>(v[5]);
+  }
   ValResult r;
   if (opt.task == TrainTask::kDepth) {
     if (pixels == 0) {
@@ -569,36 +601,51 @@ ValResult Trainer::Impl::validate() {
 double Trainer::Impl::trainStep(training::Batch& b, bool* skipped_step) {
   const int C = contract.input_channels, H = contract.input_height, W = contract.input_width;
   *skipped_step = false;
-  if (opt.task == TrainTask::kDepth && b.valid_pixels == 0) {
+  // Data parallel: every rank normalises its loss by the global batch's count (valid pixels, or
+  // outputs), so the ranks' gradients average to the gradient of the global batch's loss, exactly what
+  // one process computes on the whole global batch.
+  double global_valid = static_cast<double>(b.valid_pixels), global_count = b.count;
+  if (dist) {
+    double v[2] = {global_valid, global_count};
+    reduceSums(v, 2, "counting the step's samples");
+    global_valid = v[0];
+    global_count = v[1];
+  }
+  if (opt.task == TrainTask::kDepth && global_valid == 0) {
     // Nothing to learn from (every target outside [1, 10] m): no gradient, and no Adam step either,
     // which would still move the weights through the moments.
     *skipped_step = true;
     return std::numeric_limits<double>::quiet_NaN();
   }
   PlainInterpreter plain(false);
-  torch::Tensor x = torch::from_blob(b.input.data(), {b.count, C, H, W}, kCpuFloat);
+  if (dist) syncBuffers();
   adam->zero_grad();
-  torch::Tensor y = module.forward({x}).toTensor();
   torch::Tensor loss;
-  if (opt.task == TrainTask::kDepth) {
-    torch::Tensor t = torch::from_blob(b.target.data(), {b.count, 1, H, W}, kCpuFloat);
-    torch::Tensor m = torch::from_blob(b.mask.data(), {b.count, 1, H, W}, kCpuFloat);
-    if (!y.sizes().equals(t.sizes())) {
-      std::ostringstream s;
-      s << "model returned " << y.sizes() << " for a " << x.sizes() << " batch; expected " << t.sizes();
-      throw InputError(s.str());
+  if (b.count > 0) {  // a rank's shard of a short last batch may be empty; it still joins the all-reduce
+    torch::Tensor x = torch::from_blob(b.input.data(), {b.count, C, H, W}, kHostFloat).to(device);
+    torch::Tensor y = module.forward({x}).toTensor();
+    if (opt.task == TrainTask::kDepth) {
+      torch::Tensor t = torch::from_blob(b.target.data(), {b.count, 1, H, W}, kHostFloat).to(device);
+      torch::Tensor m = torch::from_blob(b.mask.data(), {b.count, 1, H, W}, kHostFloat).to(device);
+      if (!y.sizes().equals(t.sizes())) {
+        std::ostringstream s;
+        s << "model returned " << y.sizes() << " for a " << x.sizes() << " batch; expected " << t.sizes();
+        throw InputError(s.str());
+      }
+      loss = ((y - t).abs() * m).sum() / global_valid;
+    } else {
+      torch::Tensor t = torch::from_blob(b.target.data(), {b.count, 3}, kHostFloat).to(device);
+      if (!y.sizes().equals(t.sizes())) {
+        std::ostringstream s;
+        s << "pose model returned " << y.sizes() << " for a " << x.sizes() << " batch; expected " << t.sizes();
+        throw InputError(s.str());
+      }
+      loss = dist ? (y - t).abs().sum() / (3.0 * global_count) : (y - t).abs().mean();
     }
-    loss = ((y - t).abs() * m).sum() / static_cast<double>(b.valid_pixels);
-  } else {
-    torch::Tensor t = torch::from_blob(b.target.data(), {b.count, 3}, kCpuFloat);
-    if (!y.sizes().equals(t.sizes())) {
-      std::ostringstream s;
-      s << "pose model returned " << y.sizes() << " for a " << x.sizes() << " batch; expected " << t.sizes();
-      throw InputError(s.str());
-    }
-    loss = (y - t).abs().mean();
+    // Scaled by the world size, so that averaging the ranks' gradients gives the global one.
+    (dist ? loss * static_cast<double>(world) : loss).backward();
   }
-  loss.backward();
+  if (dist) syncGradients(&loss);
   adam->step();
   const double v = loss.item<double>();
   if (!std::isfinite(v)) {
@@ -609,6 +656,7 @@ double Trainer::Impl::trainStep(training::Batch& b, bool* skipped_step) {
 }
 
 void Trainer::Impl::saveBest(bool complete, double wall_s) {
+  if (!writer()) return;  // rank 0 writes; the others hold the same weights
   ModelContract c = contract;
   c.document["training"] = record(complete, wall_s);
   const std::string tmp = opt.out + ".tmp";
@@ -621,6 +669,7 @@ void Trainer::Impl::saveBest(bool complete, double wall_s) {
 }
 
 void Trainer::Impl::writeCheckpoint(double wall_s) {
+  if (!writer()) return;
   nlohmann::json st = {
       {"format", kCheckpointFormat},
       {"epoch", epoch},
@@ -634,6 +683,7 @@ void Trainer::Impl::writeCheckpoint(double wall_s) {
       {"last_val_step", last_val_step},
       {"wall_time_s", wall_s},
       {"threads", threads},
+      {"world_size", world},
       {"init", init_record},
       {"fingerprint", fingerprint()},
       {"rng", "streams keyed by splitmix64(seed, purpose, epoch, frame, draw); no other RNG state"},
@@ -668,7 +718,7 @@ void Trainer::Impl::loadCheckpoint() {
   torch::jit::ExtraFilesMap extra{
       {ModelContract::kExtraFileName, ""}, {kStateFile, ""}, {kAdamFile, ""}, {kBestFile, ""}};
   try {
-    module = torch::jit::load(ckpt_path, kDevice, extra);
+    module = torch::jit::load(ckpt_path, device, extra);
   } catch (const std::exception& e) {
     throw InputError("checkpoint '" + ckpt_path + "' cannot be loaded (" + firstLine(e.what()) + ")");
   }
@@ -705,6 +755,14 @@ void Trainer::Impl::loadCheckpoint() {
     throw InputError("--resume: checkpoint '" + ckpt_path + "' was made with other settings (" + diffs +
                      "); resume with the same flags and data, or start afresh without --resume");
   }
+  const int ckpt_world = st.value("world_size", 1);
+  if (ckpt_world != world) {
+    throw InputError("--resume: checkpoint '" + ckpt_path + "' was written by a run on " +
+                     std::to_string(ckpt_world) + " rank(s) (world size " + std::to_string(ckpt_world) +
+                     "), this run has world size " + std::to_string(world) +
+                     ": resume with the same world size (WORLD_SIZE / --nproc " + std::to_string(ckpt_world) +
+                     "), or start afresh without --resume");
+  }
   epoch = st.at("epoch").get<int>();
   batch_in_epoch = st.at("batch_in_epoch").get<std::int64_t>();
   step = st.at("step").get<std::int64_t>();
@@ -722,7 +780,7 @@ void Trainer::Impl::loadCheckpoint() {
               << " threads, now " << threads << "; the result may differ in the last bits from an "
               << "uninterrupted run\n";
   }
-  checkModule(module, contract, opt, ckpt_path);
+  checkModule(module, contract, opt, ckpt_path, device);
   params.clear();
   for (const torch::Tensor& p : module.parameters()) {
     if (p.requires_grad()) params.push_back(p);
@@ -744,6 +802,85 @@ void Trainer::Impl::loadCheckpoint() {
   }
 }
 
+// ---- data parallel (c10d; the session and collectives are in distributed.cpp) ------------------------
+
+void Trainer::Impl::joinGroup() {
+  if (!dist) return;
+  // What every rank must share for the ranks to train one model: flags, data and the initial model.
+  nlohmann::json f = fingerprint();
+  f["world_size"] = world;
+  f["epochs"] = opt.epochs;
+  f["max_steps"] = opt.max_steps;
+  f["resume"] = opt.resume;
+  f["device_type"] = device.is_cuda() ? "cuda" : "cpu";
+  f["average_gradients"] = opt.average_gradients;
+  for (const char* k : {"id", "meta_digest", "frames", "train_list", "val_list"}) {
+    if (data.record.is_object() && data.record.contains(k)) f[std::string("dataset_") + k] = data.record[k];
+  }
+  opt.distributed->agreeOnSetup(f.dump());
+  opt.distributed->startGroup(device.is_cuda());
+  // The same start everywhere (also after --resume): rank 0's parameters and buffers.
+  dist->broadcastFromRank0(stateTensors(module), "broadcasting rank 0's weights");
+}
+
+nlohmann::json Trainer::Impl::distributedRecord() const {
+  return {{"world_size", world},
+          {"backend", dist ? dist->backend : std::string("none")},
+          {"per_rank_batch", opt.batch},
+          {"global_batch", globalBatch()}};
+}
+
+void Trainer::Impl::syncGradients(torch::Tensor* loss) {
+  torch::NoGradGuard no_grad;
+  const double share = loss->defined() ? loss->item<double>() : 0.0;
+  if (!opt.average_gradients) {  // tests only: every rank steps on its own gradient
+    if (!loss->defined()) *loss = torch::zeros({}, torch::TensorOptions().dtype(torch::kDouble));
+    return;
+  }
+  // One coalesced buffer: every gradient, then this rank's share of the loss (summed, not averaged).
+  std::vector<torch::Tensor> parts;
+  for (const torch::Tensor& p : params) {
+    parts.push_back(p.grad().defined() ? p.grad().reshape({-1}) : torch::zeros({p.numel()}, p.options()));
+  }
+  parts.push_back(torch::full({1}, share, params.front().options()));
+  torch::Tensor flat = torch::cat(parts);
+  dist->allreduceSum(flat, "the gradient all-reduce");
+  const double global_loss = flat[flat.size(0) - 1].item<double>();
+  std::int64_t off = 0;
+  for (torch::Tensor& p : params) {
+    const std::int64_t n = p.numel();
+    torch::Tensor g = flat.slice(0, off, off + n).view(p.sizes()) / static_cast<double>(world);
+    if (p.grad().defined()) {
+      p.mutable_grad().copy_(g);
+    } else {
+      p.mutable_grad() = g.clone();
+    }
+    off += n;
+  }
+  *loss = torch::full({}, global_loss, torch::TensorOptions().dtype(torch::kDouble));
+}
+
+void Trainer::Impl::syncBuffers() {
+  // As PyTorch's DDP (broadcast_buffers=True): BatchNorm normalises each rank's batch with its own
+  // statistics, and the running statistics are rank 0's, broadcast before every forward.
+  std::vector<torch::Tensor> buffers;
+  for (const torch::Tensor& b : module.buffers()) buffers.push_back(b);
+  if (!buffers.empty()) dist->broadcastFromRank0(buffers, "the buffer broadcast");
+}
+
+bool Trainer::Impl::anyRank(bool flag, const char* what) {
+  double v = flag ? 1.0 : 0.0;
+  reduceSums(&v, 1, what);
+  return v > 0.0;
+}
+
+void Trainer::Impl::reduceSums(double* values, int n, const char* what) {
+  torch::Tensor t = torch::from_blob(values, {n}, torch::TensorOptions().dtype(torch::kDouble)).to(device).clone();
+  dist->allreduceSum(t, what);
+  t = t.cpu().contiguous();
+  std::memcpy(values, t.data_ptr<double>(), sizeof(double) * static_cast<std::size_t>(n));
+}
+
 Trainer::Trainer(const TrainOptions& options, TrainingData data) : impl_(new Impl) {
   Impl& s = *impl_;
   s.opt = options;
@@ -762,6 +899,12 @@ Trainer::Trainer(const TrainOptions& options, TrainingData data) : impl_(new Imp
   }
   s.ckpt_path = s.opt.out + ".ckpt";
   s.threads = setTorchThreads(s.opt.threads);
+  if (s.opt.distributed && s.opt.distributed->worldSize() > 1) {
+    s.dist = &s.opt.distributed->impl();
+    s.rank = s.opt.distributed->rank();
+    s.world = s.opt.distributed->worldSize();
+  }
+  s.device = parseTorchDevice(s.opt.device, s.opt.distributed ? s.opt.distributed->env().local_rank : 0);
   s.aug.flip_probability = s.opt.flip_probability;
   s.aug.pda_scale = s.opt.pda_scale;
   if (s.opt.task == TrainTask::kDepth) {
@@ -778,6 +921,7 @@ Trainer::Trainer(const TrainOptions& options, TrainingData data) : impl_(new Imp
 
   if (s.opt.resume) {
     s.loadCheckpoint();
+    s.joinGroup();
     return;
   }
   std::string path = s.opt.model.init_path;
@@ -789,13 +933,14 @@ Trainer::Trainer(const TrainOptions& options, TrainingData data) : impl_(new Imp
     s.init_record = {{"source", "file"}, {"path", fs::absolute(path, ec).lexically_normal().string()}};
   }
   try {
-    s.module = loadModelWithContract(path, &s.contract);
+    s.module = loadModelWithContract(path, &s.contract, s.device);
     if (!tmp_dir.empty()) s.init_record["parameters"] = s.contract.document.value("parameters", 0);
     s.init_record["architecture"] = s.contract.architecture;
     if (s.contract.document.contains("training") && !s.contract.document["training"].is_null()) {
       s.init_record["previous_training"] = s.contract.document["training"];
     }
-    checkModule(s.module, s.contract, s.opt, tmp_dir.empty() ? path : s.opt.model.arch + " from make_models.py");
+    checkModule(s.module, s.contract, s.opt, tmp_dir.empty() ? path : s.opt.model.arch + " from make_models.py",
+                s.device);
   } catch (...) {
     if (!tmp_dir.empty()) fs::remove_all(tmp_dir);
     throw;
@@ -811,6 +956,7 @@ Trainer::Trainer(const TrainOptions& options, TrainingData data) : impl_(new Imp
   }
   s.adam.reset(new torch::optim::Adam(
       s.params, torch::optim::AdamOptions(s.opt.lr).betas(std::make_tuple(s.opt.beta1, s.opt.beta2))));
+  s.joinGroup();
 }
 
 Trainer::~Trainer() = default;
@@ -822,8 +968,8 @@ void Trainer::Impl::forward(const float* input, int count, float* output) {
   PlainInterpreter plain(false);
   module.eval();
   torch::NoGradGuard no_grad;
-  torch::Tensor x = torch::from_blob(const_cast<float*>(input), {count, C, H, W}, kCpuFloat);
-  torch::Tensor y = module.forward({x}).toTensor().contiguous();
+  torch::Tensor x = torch::from_blob(const_cast<float*>(input), {count, C, H, W}, kHostFloat).to(device);
+  torch::Tensor y = module.forward({x}).toTensor().cpu().contiguous();
   module.train();
   std::memcpy(output, y.data_ptr<float>(), sizeof(float) * static_cast<std::size_t>(y.numel()));
 }
@@ -855,7 +1001,8 @@ TrainReport Trainer::run(const StopCallback& stop) {
   const std::int64_t bpe = s.batchesPerEpoch();
   std::int64_t total = bpe * s.opt.epochs;
   if (s.opt.max_steps > 0) total = std::min(total, s.opt.max_steps);
-  ProgressBar bar(s.opt.progress);
+  ProgressBar bar(s.opt.progress && s.writer());
+  const double comm_before_s = s.dist ? s.dist->comm_s : 0.0;
   const char* verb = s.opt.task == TrainTask::kDepth ? "train" : "train-pose";
   if (s.opt.progress) {
     std::ostringstream m;
@@ -864,6 +1011,10 @@ TrainReport Trainer::run(const StopCallback& stop) {
       << (s.step > 0 ? ", resuming at step " + std::to_string(s.step) : std::string()) << "; model "
       << s.contract.architecture << " " << s.contract.input_channels << "x" << s.contract.input_height << "x"
       << s.contract.input_width << ", " << s.threads << " torch threads, " << s.opt.workers << " workers";
+    if (s.dist) {
+      m << "; " << s.world << " ranks (" << s.dist->backend << "), global batch " << s.globalBatch() << " = "
+        << s.opt.batch << " per rank x " << s.world;
+    }
     bar.message(m.str());
   }
   double train_time_s = 0.0;  // stepping time of this run, for samples/s and ETA
@@ -900,17 +1051,32 @@ TrainReport Trainer::run(const StopCallback& stop) {
   while (s.epoch < s.opt.epochs && !stopped_by_max && !rep.interrupted) {
     std::vector<training::BatchJobs> plan = s.epochPlan(s.epoch);
     plan.erase(plan.begin(), plan.begin() + std::min<std::int64_t>(s.batch_in_epoch, plan.size()));
+    // This rank's shard of every global batch (all of it in one process); empty shards are not
+    // planned, the step still runs (and joins the all-reduce) with an empty batch.
+    std::vector<training::BatchJobs> mine;
+    std::vector<char> has_shard;
+    for (const training::BatchJobs& g : plan) {
+      const ShardRange r = shardOfBatch(g.size(), static_cast<std::size_t>(s.opt.batch), s.rank, s.world);
+      has_shard.push_back(r.size() > 0);
+      if (r.size() > 0) mine.emplace_back(g.begin() + r.begin, g.begin() + r.end);
+    }
     {
-      training::BatchPipeline pipe(*s.data.train, std::move(plan), s.aug, s.opt.task, s.spec, s.opt.workers,
+      training::BatchPipeline pipe(*s.data.train, std::move(mine), s.aug, s.opt.task, s.spec, s.opt.workers,
                                    s.opt.queue_batches);
       training::Batch b;
       double waited = 0.0;
-      for (;;) {
+      for (std::size_t k = 0;; ++k) {
         if (s.opt.max_steps > 0 && s.step >= s.opt.max_steps && s.batch_in_epoch < bpe) {
           stopped_by_max = true;
           break;
         }
-        if (!pipe.next(&b, &waited)) break;
+        if (k >= has_shard.size()) break;
+        if (!has_shard[k]) {
+          b = training::Batch();
+          waited = 0.0;
+        } else if (!pipe.next(&b, &waited)) {
+          break;
+        }
         rep.optimiser_wait_s += waited;
         const auto t0 = Clock::now();
         bool skipped_step = false;
@@ -932,7 +1098,8 @@ TrainReport Trainer::run(const StopCallback& stop) {
         if (s.opt.progress) {
           const double per_step = train_time_s / rep.steps_this_run;
           const double eta = per_step * (total - s.step);
-          const double sps = rep.inputs_seen / std::max(1e-9, train_time_s);
+          // Over all ranks (they step together).
+          const double sps = rep.inputs_seen * static_cast<double>(s.world) / std::max(1e-9, train_time_s);
           const int bar_w = 20;
           const int filled = static_cast<int>(bar_w * s.batch_in_epoch / std::max<std::int64_t>(1, bpe));
           std::ostringstream m;
@@ -948,6 +1115,7 @@ TrainReport Trainer::run(const StopCallback& stop) {
           bar.update(m.str(), s.step == total);
         }
         if (s.opt.val_every > 0 && s.step % s.opt.val_every == 0) validateNow();
+        bool stop_now = false;
         if (stop) {
           TrainProgress p;
           p.epoch = s.epoch;
@@ -956,10 +1124,13 @@ TrainReport Trainer::run(const StopCallback& stop) {
           p.step = s.step;
           p.total_steps = total;
           p.loss = loss;
-          if (stop(p)) {
-            rep.interrupted = true;
-            break;
-          }
+          stop_now = stop(p);
+        }
+        // A stop on any rank (Ctrl-C, SIGTERM) stops all of them after the same step.
+        if (s.dist) stop_now = s.anyRank(stop_now, "the stop flag");
+        if (stop_now) {
+          rep.interrupted = true;
+          break;
         }
       }
       rep.worker_busy_s += pipe.busySeconds();
@@ -996,6 +1167,13 @@ TrainReport Trainer::run(const StopCallback& stop) {
   }
   rep.best_weights_digest = s.best_state.empty() ? 0 : digest(s.best_state);
   rep.last_weights_digest = digest(stateTensors(s.module));
+  if (s.dist) {
+    // The others wait for rank 0's files, so a launcher sees every rank finish after the writing.
+    s.anyRank(false, "the final barrier");
+    rep.communication_s = s.dist->comm_s - comm_before_s;
+  }
+  rep.world_size = s.world;
+  rep.rank = s.rank;
   rep.wall_s = secondsSince(t_start);
   rep.record = s.record(!rep.interrupted, wallTotal());
   return rep;

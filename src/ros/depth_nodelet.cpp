@@ -45,6 +45,7 @@ bool DepthNodelet::readParameters(FramePipelineConfig* c) {
   const std::string default_model = (share.empty() ? std::string(".") : share) + "/models/default_cpp_pda.pt";
   pnh.param<std::string>("model_path", c->model_path, default_model);
   pnh.param<std::string>("pose_model_path", c->pose_model_path, "");
+  pnh.param<std::string>("device", c->device, "cpu");
   pnh.param("num_threads", num_threads_, 0);
 
   std::string pose_source, height_source, on_stale, output_resolution;

@@ -181,7 +181,7 @@ FramePipeline::FramePipeline(const FramePipelineConfig& config) : config_(config
   config_.pose.gravity_frame = stripSlash(config_.pose.gravity_frame);
   config_.pose.floor_frame = stripSlash(config_.pose.floor_frame);
   config_.pose.validate();
-  predictor_.reset(new DepthPredictor(config_.model_path, config_.ceiling_m));
+  predictor_.reset(new DepthPredictor(config_.model_path, config_.ceiling_m, config_.device));
   ceiling_m_ = predictor_->ceiling();
   ceiling_override_ = usesPose() && ceiling_m_ != predictor_->contract().ceiling_m;
   if (usesPose() && config_.pose.source == PoseSourceKind::kPredicted) {

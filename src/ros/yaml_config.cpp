@@ -139,7 +139,8 @@ void applyPipelineParameters(const std::map<std::string, YamlValue>& values, con
                                       "fixed_pitch_deg", "fixed_roll_deg", "fixed_height_m", "ceiling_height",
                                       "max_pose_age", "on_stale_pose", "output_resolution", "imu_use_orientation",
                                       "imu_time_constant", "imu_accel_gate_sigma", "imu_gravity", "imu_history",
-                                      "imu_max_gap", "pose_model_path", "model_path", "tf_timeout", "imu_wait"};
+                                      "imu_max_gap", "pose_model_path", "model_path", "tf_timeout", "imu_wait",
+                                      "device"};
   for (const auto& kv : values) {
     bool used = false;
     for (const char* k : kUsed) used = used || kv.first == k;
@@ -148,6 +149,7 @@ void applyPipelineParameters(const std::map<std::string, YamlValue>& values, con
 
   text("model_path", &c->model_path);
   text("pose_model_path", &c->pose_model_path);
+  text("device", &c->device);
   text("gravity_frame", &c->pose.gravity_frame);
   text("floor_frame", &c->pose.floor_frame);
   if (values.count("pose_source")) {

@@ -52,8 +52,11 @@ class DepthPredictor {
   /// pay TorchScript's profiling and optimising runs (300 ms and 75 ms for the default model).
   /// ceiling_m: the CPP ceiling C of the pose channels, m, for rooms unlike the training rooms; NaN or
   /// <= 0 keeps the contract's (what the model was trained with). Only the encoder's C changes.
+  /// device: cpu | cuda | cuda:N ("cuda" = cuda:LOCAL_RANK when that variable is set); CUDA on a
+  /// LibTorch without it is an InputError naming the fix (a CUDA LibTorch via -DTorch_DIR=...).
   explicit DepthPredictor(const std::string& model_path,
-                          double ceiling_m = std::numeric_limits<double>::quiet_NaN());
+                          double ceiling_m = std::numeric_limits<double>::quiet_NaN(),
+                          const std::string& device = "cpu");
   ~DepthPredictor();
   DepthPredictor(const DepthPredictor&) = delete;
   DepthPredictor& operator=(const DepthPredictor&) = delete;

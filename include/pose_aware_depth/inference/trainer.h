@@ -48,6 +48,7 @@
 namespace pose_aware_depth {
 
 class DatasetReader;
+class DistributedSession;
 
 // ---- training modes -------------------------------------------------------------------------------
 
@@ -172,6 +173,18 @@ struct TrainOptions {
   std::string out;             ///< best model; the checkpoint is out + ".ckpt"
   bool resume = false;         ///< continue from out + ".ckpt" (InputError if absent or different)
   bool progress = false;       ///< progress bar on stderr (loss, samples/s, ETA)
+  /// cpu | cuda | cuda:N ("cuda" = cuda:LOCAL_RANK under a launcher). CUDA needs a CUDA LibTorch
+  /// (InputError naming the fix otherwise).
+  std::string device = "cpu";
+  /// Data-parallel training (distributed.h): this rank's session, or null for one process. Each rank
+  /// trains on its shard of every global batch of batch x world size frames; gradients are all-reduced
+  /// and averaged every step; validation is sharded and reduced; rank 0 alone writes out, the
+  /// checkpoint and the progress bar. The constructor runs the setup handshake and broadcasts rank 0's
+  /// parameters and buffers.
+  std::shared_ptr<DistributedSession> distributed;
+  /// Tests only: false skips the gradient all-reduce, so each rank steps on its own shard's gradient
+  /// (the ranks drift apart; the distributed tests check that they can tell).
+  bool average_gradients = true;
 };
 
 /// Handed to the stop callback after every optimiser step.
@@ -203,7 +216,10 @@ struct TrainReport {
   double validation_s = 0.0;    ///< time spent validating
   double compute_s = 0.0;       ///< forward + backward + Adam
   double worker_busy_s = 0.0;   ///< summed over workers: load + augment + encode
-  std::int64_t inputs_seen = 0; ///< model inputs trained on this run (2 per frame with PDA)
+  std::int64_t inputs_seen = 0; ///< model inputs trained on this run (2 per frame with PDA), this rank
+  int world_size = 1;           ///< ranks of the data-parallel run (1: one process)
+  int rank = 0;
+  double communication_s = 0.0; ///< time in c10d collectives (gradients, counts, stop flag), this run
   std::uint64_t best_weights_digest = 0;  ///< FNV-1a 64 over the best model's parameters and buffers
   std::uint64_t last_weights_digest = 0;  ///< the same for the last weights
   std::string out_path;

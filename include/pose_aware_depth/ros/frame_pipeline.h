@@ -74,6 +74,7 @@ struct PosePolicy {
 struct FramePipelineConfig {
   std::string model_path;        ///< TorchScript depth model with its contract
   std::string pose_model_path;   ///< pose regressor; needed for pose_source predicted only
+  std::string device = "cpu";    ///< where the depth model runs: cpu | cuda | cuda:N (CUDA LibTorch only)
   /// CPP ceiling C (m). NaN or <= 0: the model's contract (what it was trained with).
   double ceiling_m = std::numeric_limits<double>::quiet_NaN();
   OutputResolution output_resolution = OutputResolution::kInput;

@@ -30,6 +30,7 @@
 #include <memory>
 #include <set>
 #include <sstream>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -401,6 +402,7 @@ int runEval(const std::vector<std::string>& args) {
       .option("baseline-data", "DIR", "dataset folder of --baseline-list (default: --data)")
       .flag("no-baseline", "blind models: skip the average-depth-map baseline (no --baseline-list needed)")
       .option("threads", "N", "LibTorch intra-op threads (0: one per core)", "0")
+      .option("device", "cpu|cuda|cuda:N", "where the model runs (CUDA needs a CUDA LibTorch, see README)", "cpu")
       .option("batch", "N", "frames per forward pass", "8")
       .flag("quiet", "no progress line on stderr");
   p.epilog(
@@ -481,7 +483,7 @@ int runEval(const std::vector<std::string>& args) {
   }
 
   // Model(s) first: a wrong model is the cheapest mistake to report.
-  DepthPredictor predictor(run.model_path);
+  DepthPredictor predictor(run.model_path, std::numeric_limits<double>::quiet_NaN(), p.str("device"));
   const ModelContract& contract = predictor.contract();
   std::unique_ptr<PoseRegressor> pose_model;
   if (run.pose_source == "predicted") pose_model.reset(new PoseRegressor(run.pose_model_path));

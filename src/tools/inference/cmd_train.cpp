@@ -20,7 +20,8 @@ int runTrain(const std::vector<std::string>& args) {
            "PDA; naive: RGB + naive pose channels; cpp: RGB + CPP; clip: RGB + CPP-Clip; both: CPP + PDA; "
            "blind: CPP map alone",
            "", true)
-      .option("arch", "unet|compact", "make the initial model with scripts/make_models.py (instead of --init)")
+      .option("arch", "unet|compact|unet_gn",
+              "make the initial model with scripts/make_models.py (instead of --init); unet_gn: GroupNorm")
       .option("poolings", "N", "2x2 poolings of the UNet (with --arch; sides must divide by 2^N)", "3");
   train_cli::addCommonFlags(p);
   p.epilog(
@@ -43,12 +44,12 @@ int runTrain(const std::vector<std::string>& args) {
   }
   const bool has_init = p.isSet("init"), has_arch = p.isSet("arch");
   if (!o.resume && has_init == has_arch) {
-    throw cli::UsageError("give exactly one of --init MODEL.pt or --arch unet|compact");
+    throw cli::UsageError("give exactly one of --init MODEL.pt or --arch unet|compact|unet_gn");
   }
   if (has_arch) {
     o.model.arch = p.str("arch");
-    if (o.model.arch != "unet" && o.model.arch != "compact") {
-      throw cli::UsageError("--arch must be unet or compact (pose regressors: padepth train-pose)");
+    if (o.model.arch != "unet" && o.model.arch != "compact" && o.model.arch != "unet_gn") {
+      throw cli::UsageError("--arch must be unet, compact or unet_gn (pose regressors: padepth train-pose)");
     }
   }
   o.model.poolings = train_cli::positive(p, "poolings", 1);
@@ -56,7 +57,7 @@ int runTrain(const std::vector<std::string>& args) {
   if (has_arch && (o.model.width % div || o.model.height % div)) {
     throw cli::UsageError("--width and --height must divide by 2^poolings = " + std::to_string(div));
   }
-  return train_cli::runTraining("train", o, p);
+  return train_cli::runTraining("train", o, p, args);
 }
 
 }  // namespace

@@ -29,7 +29,7 @@ int runTrainPose(const std::vector<std::string>& args) {
   o.task = TrainTask::kPose;
   o.model.arch = "posenet";
   o.pose_pda = p.on("pda");
-  return train_cli::runTraining("train-pose", o, p);
+  return train_cli::runTraining("train-pose", o, p, args);
 }
 
 }  // namespace

@@ -8,6 +8,8 @@
 #include <thread>
 
 #include "cli.h"
+#include "local_launcher.h"
+#include "pose_aware_depth/inference/distributed.h"
 #include "pose_aware_depth/inference/trainer.h"
 
 namespace pose_aware_depth {
@@ -53,6 +55,17 @@ inline void addCommonFlags(cli::ArgParser& p) {
       .option("max-steps", "N", "stop after N optimiser steps in all (0: no limit)", "0")
       .option("val-every", "N", "validate every N steps (0: after every epoch)", "0")
       .option("python", "EXE", "interpreter for scripts/make_models.py (with --arch)", "/usr/bin/python3")
+      .option("device", "cpu|cuda|cuda:N",
+              "where to train (cuda = cuda:LOCAL_RANK under a launcher; needs a CUDA LibTorch, see README)", "cpu")
+      .option("nproc", "N",
+              "data parallel on this machine: start N ranks (global batch = N x --batch; see README)", "1")
+      .option("master-port", "PORT", "with --nproc: rendezvous port on 127.0.0.1 (0: a free one)", "0")
+      .option("dist-timeout", "S",
+              "data parallel: seconds to wait for the other ranks (rendezvous, each collective) before "
+              "exiting with an error naming the rank",
+              "300")
+      .flag("test-no-grad-average",
+            "tests only: skip the gradient all-reduce, each rank steps on its own shard (the ranks drift apart)")
       .flag("quiet", "no progress bar");
 }
 
@@ -95,19 +108,52 @@ inline TrainOptions commonOptions(const cli::ArgParser& p) {
   o.model.width = positive(p, "width", 1);
   o.model.height = positive(p, "height", 1);
   o.model.python = p.str("python");
+  o.device = p.str("device");
+  o.average_gradients = !p.on("test-no-grad-average");
   return o;
 }
 
 /// Trains with Ctrl-C or SIGTERM as an interruption (checkpoint, exit 128 + signal: 130 / 143, as a
 /// shell reports a process killed by it) and prints the summary on stdout.
-inline int runTraining(const char* verb, const TrainOptions& o, const cli::ArgParser& p) {
-  TrainingData data = openTrainingData(p.str("data"), p.str("train-list"), p.str("val-list"));
-  if (data.record.value("scenes_in_both", 0) > 0) {
-    std::cerr << "padepth " << verb << ": warning: " << data.record["scenes_in_both"].get<int>()
-              << " scene(s) appear in both the training and the validation list; split by scene so that "
-                 "validation measures generalisation\n";
+inline int runTraining(const char* verb, TrainOptions o, const cli::ArgParser& p,
+                       const std::vector<std::string>& args) {
+  const int nproc = positive(p, "nproc", 1);
+  const double dist_timeout_s = p.num("dist-timeout");
+  if (!(dist_timeout_s > 0)) throw cli::UsageError("--dist-timeout must be > 0 s");
+  const int master_port = p.integer("master-port");
+  if (master_port < 0 || master_port > 65535) throw cli::UsageError("--master-port must be in 0..65535");
+  if (nproc > 1) return launchLocalRanks(verb, args, nproc, master_port, dist_timeout_s + 30.0);
+
+  // Data parallel when a launcher (torchrun, srun, --nproc) set the rendezvous variables.
+  const DistributedEnv env = distributedEnvFromEnvironment();
+  std::shared_ptr<DistributedSession> session;
+  if (env.enabled()) {
+    DistributedOptions d;
+    d.timeout_s = dist_timeout_s;
+    session = std::make_shared<DistributedSession>(env, d);
   }
-  Trainer trainer(o, std::move(data));
+  o.distributed = session;
+  const bool writer = !session || session->rank() == 0;
+  auto rankError = [&](const std::exception& e) -> InputError {
+    const std::string m = e.what();
+    return InputError(session && m.rfind("rank ", 0) != 0 ? "rank " + std::to_string(session->rank()) + ": " + m : m);
+  };
+  std::unique_ptr<Trainer> trainer_ptr;
+  try {
+    TrainingData data = openTrainingData(p.str("data"), p.str("train-list"), p.str("val-list"));
+    if (writer && data.record.value("scenes_in_both", 0) > 0) {
+      std::cerr << "padepth " << verb << ": warning: " << data.record["scenes_in_both"].get<int>()
+                << " scene(s) appear in both the training and the validation list; split by scene so that "
+                   "validation measures generalisation\n";
+    }
+    trainer_ptr.reset(new Trainer(o, std::move(data)));
+  } catch (const std::exception& e) {
+    if (!session) throw;
+    // Every rank learns why this one cannot train, and all exit before anything is written.
+    session->reportSetupFailure(e.what());
+    throw rankError(e);
+  }
+  Trainer& trainer = *trainer_ptr;
   interruptSignal().store(0);
   const auto previous_int = std::signal(SIGINT, onStopSignal);
   const auto previous_term = std::signal(SIGTERM, onStopSignal);
@@ -118,11 +164,19 @@ inline int runTraining(const char* verb, const TrainOptions& o, const cli::ArgPa
   TrainReport r;
   try {
     r = trainer.run([](const TrainProgress&) { return interruptSignal().load() != 0; });
-  } catch (...) {
+  } catch (const std::exception& e) {
     restore();
-    throw;
+    if (!session) throw;
+    session->reportFailure(e.what());
+    throw rankError(e);
   }
   restore();
+  if (!writer) {
+    // Rank 0 prints the summary; the others only their exit status.
+    if (!r.interrupted) return 0;
+    const int signo = interruptSignal().load();
+    return 128 + (signo != 0 ? signo : SIGINT);
+  }
   const double per_step = r.steps_this_run > 0 ? r.compute_s / r.steps_this_run : 0.0;
   const double train_s = r.compute_s + r.optimiser_wait_s;
   std::printf("%s: %s after %lld steps (%d epochs done) in %.1f s\n", verb,
@@ -136,6 +190,15 @@ inline int runTraining(const char* verb, const TrainOptions& o, const cli::ArgPa
               train_s > 0 ? 100.0 * r.optimiser_wait_s / train_s : 0.0, r.validation_s, r.worker_busy_s);
   std::printf("  %.2f inputs/s (%lld model inputs this run; PDA counts each frame twice)\n",
               train_s > 0 ? r.inputs_seen / train_s : 0.0, static_cast<long long>(r.inputs_seen));
+  if (r.world_size > 1) {
+    // inputs_seen is rank 0's: the ranks step together on equal shards.
+    std::printf("  data parallel: %d ranks, global batch %d; %.4f s per step in collectives on rank 0 "
+                "(%.1f %% of training time); about %.2f inputs/s over all ranks\n",
+                r.world_size, o.batch * r.world_size,
+                r.steps_this_run > 0 ? r.communication_s / r.steps_this_run : 0.0,
+                train_s > 0 ? 100.0 * r.communication_s / train_s : 0.0,
+                train_s > 0 ? r.inputs_seen * r.world_size / train_s : 0.0);
+  }
   std::printf("  checkpoint %s\n", r.checkpoint_path.c_str());
   if (!r.interrupted) return 0;
   const int signo = interruptSignal().load();
