@@ -4,11 +4,14 @@
 #include <csignal>
 #include <cstdio>
 #include <iostream>
+#include <memory>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "cli.h"
 #include "local_launcher.h"
+#include "pose_aware_depth/core/error.h"
 #include "pose_aware_depth/inference/distributed.h"
 #include "pose_aware_depth/inference/trainer.h"
 
