@@ -736,6 +736,14 @@ void Trainer::Impl::loadCheckpoint() {
     throw InputError("checkpoint '" + ckpt_path + "' has format '" + st.value("format", "") + "', not '" +
                      kCheckpointFormat + "'");
   }
+  const int ckpt_world = st.value("world_size", 1);
+  if (ckpt_world != world) {
+    throw InputError("--resume: checkpoint '" + ckpt_path + "' was written by a run on " +
+                     std::to_string(ckpt_world) + " rank(s) (world size " + std::to_string(ckpt_world) +
+                     "), this run has world size " + std::to_string(world) +
+                     ": resume with the same world size (WORLD_SIZE / --nproc " + std::to_string(ckpt_world) +
+                     "), or start afresh without --resume");
+  }
   // The pipeline and spec come from the contract, so the fingerprint can be compared only now.
   spec.width = contract.input_width;
   spec.height = contract.input_height;
@@ -754,14 +762,6 @@ void Trainer::Impl::loadCheckpoint() {
   if (!diffs.empty()) {
     throw InputError("--resume: checkpoint '" + ckpt_path + "' was made with other settings (" + diffs +
                      "); resume with the same flags and data, or start afresh without --resume");
-  }
-  const int ckpt_world = st.value("world_size", 1);
-  if (ckpt_world != world) {
-    throw InputError("--resume: checkpoint '" + ckpt_path + "' was written by a run on " +
-                     std::to_string(ckpt_world) + " rank(s) (world size " + std::to_string(ckpt_world) +
-                     "), this run has world size " + std::to_string(world) +
-                     ": resume with the same world size (WORLD_SIZE / --nproc " + std::to_string(ckpt_world) +
-                     "), or start afresh without --resume");
   }
   epoch = st.at("epoch").get<int>();
   batch_in_epoch = st.at("batch_in_epoch").get<std::int64_t>();

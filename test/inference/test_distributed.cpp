@@ -31,6 +31,7 @@
 #include "pose_aware_depth/core/model_input.h"
 #include "pose_aware_depth/core/pose_presets.h"
 #include "pose_aware_depth/core/render.h"
+#include "pose_aware_depth/core/rgbd_sample.h"
 #include "pose_aware_depth/core/scene.h"
 #include "pose_aware_depth/inference/depth_predictor.h"
 #include "pose_aware_depth/inference/distributed.h"
@@ -270,41 +271,43 @@ std::string DistributedTrainTest::root_, DistributedTrainTest::data_dir_, Distri
 std::vector<RgbdSample> DistributedTrainTest::val_;
 int DistributedTrainTest::make_models_rc_ = -1;
 
-// 2 ranks x batch 4 against 1 process x batch 8, same seed, GroupNorm model: 2 epochs of 12 frames are
-// 4 steps (global batches 8, 4, 8, 4: in the short ones rank 1's shard is empty). Measured: the
-// predictions of the two saved models differ by at most 2e-7 (float sums in another order); bound
-// 1e-4. Without gradient averaging (each rank steps on its own shard) they differ by 1e-2 to 5e-2;
-// the test requires > 1e-3, ten times the bound.
+// 2 ranks x batch 4 against 1 process x batch 8, same seed, GroupNorm model: 1 epoch of 12 frames is
+// 2 steps (global batches 8 and 4: in the short one rank 1's shard is empty). Float sums in another
+// order differ in the last bits, and Adam's first steps (update ~ lr * g / |g|) amplify that: measured
+// parameter differences 2e-8 after 2 steps, 2e-6 after 4, 5e-4 after 8 (of 9e-3 moved), hence so few
+// steps. The bounds are at the checks below, with what was measured.
 TEST_F(DistributedTrainTest, TwoRanksMatchOneProcessWithTheGlobalBatch) {
   const std::string one = root_ + "/one.pt", two = root_ + "/two.pt", noavg = root_ + "/noavg.pt";
-  const auto r1 = runCommand(trainCommand(one, "--epochs 2 --batch 8"), root_ + "/one.log");
+  const auto r1 = runCommand(trainCommand(one, "--epochs 1 --batch 8"), root_ + "/one.log");
   ASSERT_EQ(r1.exit_code, 0) << r1.output;
-  const auto r2 = runCommand(trainCommand(two, "--epochs 2 --batch 4 --nproc 2"), root_ + "/two.log");
+  const auto r2 = runCommand(trainCommand(two, "--epochs 1 --batch 4 --nproc 2"), root_ + "/two.log");
   ASSERT_EQ(r2.exit_code, 0) << r2.output;
   EXPECT_NE(r2.output.find("data parallel: 2 ranks, global batch 8"), std::string::npos) << r2.output;
   // Rank 0 alone prints the summary.
   ASSERT_NE(r2.output.find("train: finished"), std::string::npos) << r2.output;
   EXPECT_EQ(r2.output.find("train: finished"), r2.output.rfind("train: finished")) << r2.output;
-  const TwoRanks t = runTwoByHand(trainCommand(noavg, "--epochs 2 --batch 4 --test-no-grad-average"),
-                                  trainCommand(noavg, "--epochs 2 --batch 4 --test-no-grad-average"), "noavg");
+  const TwoRanks t = runTwoByHand(trainCommand(noavg, "--epochs 1 --batch 4 --test-no-grad-average"),
+                                  trainCommand(noavg, "--epochs 1 --batch 4 --test-no-grad-average"), "noavg");
   ASSERT_EQ(t.rc0, 0) << t.log0 << t.log1;
   ASSERT_EQ(t.rc1, 0) << t.log1;
 
   const std::vector<float> p1 = predictions(one), p2 = predictions(two), pn = predictions(noavg);
   const double d_avg = maxAbsDiff(p1, p2), d_noavg = maxAbsDiff(p1, pn);
   std::printf("max |one - two| = %.3g, max |one - two without averaging| = %.3g\n", d_avg, d_noavg);
-  EXPECT_LT(d_avg, 1e-4);
-  EXPECT_GT(d_noavg, 1e-3);
+  // Measured (lr 1e-2, predictions are tanh outputs in [-1, 1]): 1.4e-5 .. 2.3e-4 with averaging;
+  // 1.2 .. 1.7 without. Bounds: 2e-3 (about 10x the largest measured) and 0.1.
+  EXPECT_LT(d_avg, 2e-3);
+  EXPECT_GT(d_noavg, 0.1);
 
   const nlohmann::json rec2 = trainingRecord(two), rec1 = trainingRecord(one);
   EXPECT_EQ(rec2["distributed"]["world_size"], 2);
   EXPECT_EQ(rec2["distributed"]["backend"], "gloo");
   EXPECT_EQ(rec2["distributed"]["per_rank_batch"], 4);
   EXPECT_EQ(rec2["distributed"]["global_batch"], 8);
-  EXPECT_EQ(rec2["steps"], 4);
+  EXPECT_EQ(rec2["steps"], 2);
   EXPECT_EQ(rec1["distributed"]["world_size"], 1);
   EXPECT_EQ(rec1["distributed"]["backend"], "none");
-  EXPECT_EQ(rec1["steps"], 4);
+  EXPECT_EQ(rec1["steps"], 2);
   EXPECT_EQ(rec1["validation"]["step"], rec2["validation"]["step"]);
   // Validation is sharded and reduced: the same loss as one process (measured equal to 1e-7).
   EXPECT_NEAR(rec1["validation"]["l1_normalised_depth"].get<double>(),
@@ -345,7 +348,7 @@ TEST_F(DistributedTrainTest, StopAndResumeUnderTwoRanksMatchesUninterrupted) {
   EXPECT_LT(maxAbsDiff(predictions(out), predictions(ref)), 1e-6);
 
   // The checkpoint records its world size; resuming it in one process is refused, naming it.
-  const auto single = runCommand(trainCommand(out, "--epochs 100000 --batch 4 --resume --max-steps 100"),
+  const auto single = runCommand(trainCommand(out, "--epochs 100000 --batch 4 --val-every 1000 --resume --max-steps 100"),
                                  root_ + "/stop_single.log");
   EXPECT_EQ(single.exit_code, 1) << single.output;
   EXPECT_NE(single.output.find("world size 2"), std::string::npos) << single.output;
