@@ -31,6 +31,11 @@
 // in the epoch, best validation loss and step, wall time) as JSON, in one TorchScript archive. Resuming from it
 // continues exactly where it stopped: the resumed run ends with the same weights as an uninterrupted one.
 //
+// Data parallel (issue 17, distributed.h): with TrainOptions::distributed each rank trains on its shard
+// of every global batch (batch x world size frames, the same epoch plan on every rank); gradients are
+// all-reduced and averaged every step, validation sums are reduced, a stop on any rank stops all after
+// the same step, and rank 0 alone writes the model and the checkpoint (which records the world size).
+//
 // No Torch header is included here (the tools and tests compile without Torch's headers).
 #include <cstdint>
 #include <functional>
