@@ -430,7 +430,7 @@ DatasetEvalOutput evaluateDataset(const DatasetEvalOptions& opt) {
   if (run.batch < 1) throw EvalOptionsError("--batch must be >= 1");
 
   // Model(s) first: a wrong model is the cheapest mistake to report.
-  DepthPredictor predictor(run.model_path);
+  DepthPredictor predictor(run.model_path, std::numeric_limits<double>::quiet_NaN(), opt.device);
   const ModelContract& contract = predictor.contract();
   std::unique_ptr<PoseRegressor> pose_model;
   if (run.pose_source == "predicted") pose_model.reset(new PoseRegressor(run.pose_model_path));

@@ -98,6 +98,7 @@ struct DatasetEvalOptions {
   bool no_baseline = false;
   int threads = 0;
   int batch = 8;
+  std::string device = "cpu";        ///< cpu | cuda | cuda:N (DepthPredictor)
   EvalAlignment align = EvalAlignment::kNone;
   /// Scored ground-truth range: the contract's unless set (--depth-range), m.
   bool depth_range_set = false;

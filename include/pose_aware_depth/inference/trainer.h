@@ -36,6 +36,11 @@
 // in the epoch, best validation loss and step, wall time) as JSON, in one TorchScript archive. Resuming from it
 // continues exactly where it stopped: the resumed run ends with the same weights as an uninterrupted one.
 //
+// Data parallel (issue 17, distributed.h): with TrainOptions::distributed each rank trains on its shard
+// of every global batch (batch x world size frames, the same epoch plan on every rank); gradients are
+// all-reduced and averaged every step, validation sums are reduced, a stop on any rank stops all after
+// the same step, and rank 0 alone writes the model and the checkpoint (which records the world size).
+//
 // No Torch header is included here (the tools and tests compile without Torch's headers).
 #include <cstdint>
 #include <functional>
@@ -58,6 +63,7 @@
 namespace pose_aware_depth {
 
 class DatasetReader;
+class DistributedSession;
 
 // ---- training modes -------------------------------------------------------------------------------
 
@@ -190,6 +196,18 @@ struct TrainOptions {
   /// Depth task: the model's range and normalisation, written into its contract. Unset: the initial
   /// model's (make_models.py: [1, 10] m linear), or on --resume the checkpoint's (must agree if set).
   std::optional<DepthRange> depth_range;
+  /// cpu | cuda | cuda:N ("cuda" = cuda:LOCAL_RANK under a launcher). CUDA needs a CUDA LibTorch
+  /// (InputError naming the fix otherwise).
+  std::string device = "cpu";
+  /// Data-parallel training (distributed.h): this rank's session, or null for one process. Each rank
+  /// trains on its shard of every global batch of batch x world size frames; gradients are all-reduced
+  /// and averaged every step; validation is sharded and reduced; rank 0 alone writes out, the
+  /// checkpoint and the progress bar. The constructor runs the setup handshake and broadcasts rank 0's
+  /// parameters and buffers.
+  std::shared_ptr<DistributedSession> distributed;
+  /// Tests only: false skips the gradient all-reduce, so each rank steps on its own shard's gradient
+  /// (the ranks drift apart; the distributed tests check that they can tell).
+  bool average_gradients = true;
 };
 
 /// Handed to the stop callback after every optimiser step.
@@ -221,7 +239,10 @@ struct TrainReport {
   double validation_s = 0.0;    ///< time spent validating
   double compute_s = 0.0;       ///< forward + backward + Adam
   double worker_busy_s = 0.0;   ///< summed over workers: load + augment + encode
-  std::int64_t inputs_seen = 0; ///< model inputs trained on this run (2 per frame with PDA)
+  std::int64_t inputs_seen = 0; ///< model inputs trained on this run (2 per frame with PDA), this rank
+  int world_size = 1;           ///< ranks of the data-parallel run (1: one process)
+  int rank = 0;
+  double communication_s = 0.0; ///< time in c10d collectives (gradients, counts, stop flag), this run
   std::uint64_t best_weights_digest = 0;  ///< FNV-1a 64 over the best model's parameters and buffers
   std::uint64_t last_weights_digest = 0;  ///< the same for the last weights
   std::string out_path;

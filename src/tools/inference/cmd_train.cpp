@@ -21,7 +21,8 @@ int runTrain(const std::vector<std::string>& args) {
            "PDA; naive: RGB + naive pose channels; cpp: RGB + CPP; clip: RGB + CPP-Clip; both: CPP + PDA; "
            "blind: CPP map alone",
            "", true)
-      .option("arch", "unet|compact", "make the initial model with scripts/make_models.py (instead of --init)")
+      .option("arch", "unet|compact|unet_gn",
+              "make the initial model with scripts/make_models.py (instead of --init); unet_gn: GroupNorm")
       .option("poolings", "N", "2x2 poolings of the UNet (with --arch; sides must divide by 2^N)", "3")
       .option("depth-range", "MIN,MAX",
               "depth range of the model in metres, written into its contract (default: the initial model's, "
@@ -39,6 +40,9 @@ int runTrain(const std::vector<std::string>& args) {
       "--arch train [1, 10] m, linear (the paper's); the robot models (scripts/train_robot_models.sh) train\n"
       "--depth-range 0.25,10 --depth-normalisation log (docs/TRAINING.md).\n"
       "Ctrl-C (or SIGTERM) writes the checkpoint and exits with 130 (143); --resume continues it.\n"
+      "Data parallel: --nproc N on one machine, or any launcher that sets RANK, WORLD_SIZE, LOCAL_RANK,\n"
+      "MASTER_ADDR, MASTER_PORT (torchrun --no_python --nproc_per_node N padepth train ...; Slurm srun with\n"
+      "MASTER_ADDR / MASTER_PORT exported): --batch is per rank, rank 0 writes (README, data-parallel).\n"
       "On a busy shared CPU, OMP_WAIT_POLICY=PASSIVE in the environment avoids OpenMP spin-wait stalls\n"
       "with --threads 2 (measured 5.7 -> 2.0 s per step at load 7-8 on 2 cores; same weights).\n\n"
       "example:\n"
@@ -54,12 +58,12 @@ int runTrain(const std::vector<std::string>& args) {
   }
   const bool has_init = p.isSet("init"), has_arch = p.isSet("arch");
   if (!o.resume && has_init == has_arch) {
-    throw cli::UsageError("give exactly one of --init MODEL.pt or --arch unet|compact");
+    throw cli::UsageError("give exactly one of --init MODEL.pt or --arch unet|compact|unet_gn");
   }
   if (has_arch) {
     o.model.arch = p.str("arch");
-    if (o.model.arch != "unet" && o.model.arch != "compact") {
-      throw cli::UsageError("--arch must be unet or compact (pose regressors: padepth train-pose)");
+    if (o.model.arch != "unet" && o.model.arch != "compact" && o.model.arch != "unet_gn") {
+      throw cli::UsageError("--arch must be unet, compact or unet_gn (pose regressors: padepth train-pose)");
     }
   }
   o.model.poolings = train_cli::positive(p, "poolings", 1);
@@ -78,7 +82,7 @@ int runTrain(const std::vector<std::string>& args) {
   if (has_arch && (o.model.width % div || o.model.height % div)) {
     throw cli::UsageError("--width and --height must divide by 2^poolings = " + std::to_string(div));
   }
-  return train_cli::runTraining("train", o, p);
+  return train_cli::runTraining("train", o, p, args);
 }
 
 }  // namespace

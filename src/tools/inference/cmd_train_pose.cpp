@@ -19,6 +19,9 @@ int runTrainPose(const std::vector<std::string>& args) {
       "Without --init a fresh posenet is made with scripts/make_models.py (--base, --width, --height).\n"
       "Validation errors are reported per output in degrees and metres and stored in the model contract.\n"
       "Ctrl-C (or SIGTERM) writes the checkpoint and exits with 130 (143); --resume continues it.\n"
+      "Data parallel: --nproc N on one machine, or any launcher that sets RANK, WORLD_SIZE, LOCAL_RANK,\n"
+      "MASTER_ADDR, MASTER_PORT (torchrun --no_python --nproc_per_node N padepth train-pose ...; Slurm srun with\n"
+      "MASTER_ADDR / MASTER_PORT exported): --batch is per rank, rank 0 writes (README, data-parallel).\n"
       "On a busy shared CPU, OMP_WAIT_POLICY=PASSIVE in the environment avoids OpenMP spin-wait stalls\n"
       "with --threads 2 (measured 5.7 -> 2.0 s per step at load 7-8 on 2 cores; same weights).\n\n"
       "example:\n"
@@ -29,7 +32,7 @@ int runTrainPose(const std::vector<std::string>& args) {
   o.task = TrainTask::kPose;
   o.model.arch = "posenet";
   o.pose_pda = p.on("pda");
-  return train_cli::runTraining("train-pose", o, p);
+  return train_cli::runTraining("train-pose", o, p, args);
 }
 
 }  // namespace
