@@ -18,7 +18,9 @@
 #include <rosbag/bag.h>
 #include <rosbag/exceptions.h>
 #include <rosbag/view.h>
+#include <cv_bridge/cv_bridge.h>
 #include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/CompressedImage.h>
 #include <sensor_msgs/Image.h>
 #include <sensor_msgs/Imu.h>
 #include <tf2/buffer_core.h>
@@ -29,6 +31,7 @@
 #include "pose_aware_depth/core/error.h"
 #include "pose_aware_depth/inference/depth_predictor.h"
 #include "pose_aware_depth/inference/model_contract.h"
+#include "pose_aware_depth/ros/compressed_image.h"
 #include "pose_aware_depth/ros/conversions.h"
 #include "pose_aware_depth/ros/tf_lookup.h"
 
@@ -306,9 +309,16 @@ BagEvalResult evaluateBag(const BagEvalOptions& o) {
                        " (" + why + "); choose another topic with " + flag);
     }
   };
-  require(t.image, "sensor_msgs/Image", "--image-topic", "the rectified colour images");
+  // Colour and ground truth may be recorded compressed (image_transport's compressed / compressedDepth).
+  auto requireImage = [&](const std::string& topic, const std::string& flag, const std::string& why) {
+    const auto it = topics.find(topic);
+    const bool compressed = it != topics.end() && it->second.datatype == "sensor_msgs/CompressedImage";
+    require(topic, compressed ? "sensor_msgs/CompressedImage" : "sensor_msgs/Image", flag, why);
+    return compressed;
+  };
+  const bool image_compressed = requireImage(t.image, "--image-topic", "the rectified colour images");
   require(t.info, "sensor_msgs/CameraInfo", "--info-topic", "the colour camera's intrinsics");
-  require(t.gt, "sensor_msgs/Image", "--gt-topic", "the ground-truth depth");
+  const bool gt_compressed = requireImage(t.gt, "--gt-topic", "the ground-truth depth");
   if (need_imu) require(t.imu, "sensor_msgs/Imu", "--imu-topic", "pose source imu");
   const bool have_tf = topics.count(t.tf) && topics[t.tf].messages > 0;
   const bool have_static = topics.count(t.tf_static) && topics[t.tf_static].messages > 0;
@@ -587,7 +597,10 @@ BagEvalResult evaluateBag(const BagEvalOptions& o) {
       if (m.getMD5Sum() != "*" && topic != t.tf_static) {
         const bool known = (topic == t.tf && m.isType<tf2_msgs::TFMessage>()) ||
                            (topic == t.imu && m.isType<sensor_msgs::Imu>()) ||
-                           ((topic == t.image || topic == t.gt) && m.isType<sensor_msgs::Image>()) ||
+                           (topic == t.image && (image_compressed ? m.isType<sensor_msgs::CompressedImage>()
+                                                                  : m.isType<sensor_msgs::Image>())) ||
+                           (topic == t.gt && (gt_compressed ? m.isType<sensor_msgs::CompressedImage>()
+                                                            : m.isType<sensor_msgs::Image>())) ||
                            (topic == t.info && m.isType<sensor_msgs::CameraInfo>());
         if (!known) {
           ++n_undecodable;
@@ -610,6 +623,35 @@ BagEvalResult evaluateBag(const BagEvalOptions& o) {
             const ImuMeasurement s = ros_conv::imuFromMsg(*msg);
             for (auto& p : pipes) {
               if (p->needsImu()) p->addImu(s, msg->header.frame_id);
+            }
+          }
+        } else if (topic == t.image && image_compressed) {
+          // Decoded here into an rgb8 Image, so the frame code below is the same for both.
+          const sensor_msgs::CompressedImage::ConstPtr msg = m.instantiate<sensor_msgs::CompressedImage>();
+          if (msg) {
+            ++n_images;
+            cv::Mat rgb;
+            const ros_conv::InputProblem ip = ros_conv::rgbFromCompressed(*msg, &rgb);
+            if (!ip.ok()) {
+              ++n_bad_image;
+              warnings.add("bad_image:" + ip.what, t.image + ": " + ip.what + " (image stamp " +
+                                                       fmtStamp(msg->header.stamp) + "); frame skipped. Fix: " + ip.fix);
+            } else {
+              images[msg->header.stamp] = cv_bridge::CvImage(msg->header, "rgb8", rgb).toImageMsg();
+            }
+          }
+        } else if (topic == t.gt && gt_compressed) {
+          const sensor_msgs::CompressedImage::ConstPtr msg = m.instantiate<sensor_msgs::CompressedImage>();
+          if (msg) {
+            ++n_gts;
+            cv::Mat depth;
+            const ros_conv::InputProblem ip = ros_conv::depthFromCompressed(*msg, &depth);
+            if (!ip.ok()) {
+              ++n_bad_gt;
+              warnings.add("bad_gt:" + ip.what, t.gt + ": " + ip.what + " (stamp " + fmtStamp(msg->header.stamp) +
+                                                    "); frame not scored. Fix: " + ip.fix);
+            } else {
+              gts[msg->header.stamp] = ros_conv::depthToMsg(depth, msg->header);
             }
           }
         } else if (topic == t.image) {

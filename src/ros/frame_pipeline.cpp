@@ -165,7 +165,7 @@ TfResult lookupNearStamp(const TfLookup& tf, const std::string& target, const st
 
 }  // namespace
 
-struct FramePipeline::RawPose {
+struct FramePoseSource::RawPose {
   bool ok = false;
   CameraPose pose;
   double age = 0.0;
@@ -177,7 +177,25 @@ struct FramePipeline::RawPose {
 
 // ---- construction --------------------------------------------------------------------------------
 
-FramePipeline::FramePipeline(const FramePipelineConfig& config) : config_(config), imu_(config.imu) {
+FramePoseSource::FramePoseSource(const PosePolicy& policy, const ImuGravityEstimatorParams& imu,
+                                 PoseRegressor* regressor)
+    : policy_(policy), regressor_(regressor), imu_(imu) {
+  policy_.gravity_frame = stripSlash(policy_.gravity_frame);
+  policy_.floor_frame = stripSlash(policy_.floor_frame);
+  policy_.validate();
+  if (policy_.source == PoseSourceKind::kPredicted && regressor_ == nullptr) {
+    throw InputError("pose_source predicted needs pose_model_path (a pose regressor made by "
+                     "`padepth train-pose`); set it, or choose pose_source imu, tf or fixed");
+  }
+}
+
+bool FramePoseSource::needsTf() const {
+  const PosePolicy& p = policy_;
+  return p.source == PoseSourceKind::kTf || p.source == PoseSourceKind::kImu ||
+         p.height_source == HeightSourceKind::kTf;
+}
+
+FramePipeline::FramePipeline(const FramePipelineConfig& config) : config_(config) {
   config_.pose.gravity_frame = stripSlash(config_.pose.gravity_frame);
   config_.pose.floor_frame = stripSlash(config_.pose.floor_frame);
   config_.pose.validate();
@@ -191,24 +209,30 @@ FramePipeline::FramePipeline(const FramePipelineConfig& config) : config_(config
     }
     regressor_.reset(new PoseRegressor(config_.pose_model_path));
   }
+  PosePolicy policy = config_.pose;
+  // An RGB-only model never asks for a pose: predicted without a regressor is then harmless.
+  if (!regressor_ && policy.source == PoseSourceKind::kPredicted) {
+    policy.source = PoseSourceKind::kFixed;
+    policy.height_source = HeightSourceKind::kFixed;
+  }
+  pose_.reset(new FramePoseSource(policy, config_.imu, regressor_.get()));
 }
 
 FramePipeline::~FramePipeline() = default;
 
 bool FramePipeline::usesPose() const { return predictor_->needsPose(); }
 
-bool FramePipeline::needsTf() const {
-  if (!usesPose()) return false;
-  const PosePolicy& p = config_.pose;
-  return p.source == PoseSourceKind::kTf || p.source == PoseSourceKind::kImu ||
-         p.height_source == HeightSourceKind::kTf;
+bool FramePipeline::needsTf() const { return usesPose() && pose_->needsTf(); }
+
+ImuAddResult FramePipeline::addImu(const ImuMeasurement& sample, const std::string& imu_frame) {
+  return pose_->addImu(sample, imu_frame);
 }
 
 // ---- IMU -----------------------------------------------------------------------------------------
 
-ImuAddResult FramePipeline::addImu(const ImuMeasurement& sample, const std::string& imu_frame) {
+ImuAddResult FramePoseSource::addImu(const ImuMeasurement& sample, const std::string& imu_frame) {
   ImuMeasurement m = sample;
-  if (!config_.pose.imu_use_orientation) m.has_orientation = false;
+  if (!policy_.imu_use_orientation) m.has_orientation = false;
   const ImuAddResult r = imu_.add(m);
   const bool accepted = r == ImuAddResult::kAcceptedOrientation || r == ImuAddResult::kAcceptedFilter ||
                         r == ImuAddResult::kInitialised || r == ImuAddResult::kReinitialised;
@@ -223,15 +247,15 @@ ImuAddResult FramePipeline::addImu(const ImuMeasurement& sample, const std::stri
   return r;
 }
 
-void FramePipeline::waitForImu(const ros::Time& stamp) {
-  if (config_.pose.imu_wait_s <= 0.0) return;
+void FramePoseSource::waitForImu(const ros::Time& stamp) {
+  if (policy_.imu_wait_s <= 0.0) return;
   const double t = stamp.toSec();
   std::unique_lock<std::mutex> lock(imu_mutex_);
-  imu_cv_.wait_for(lock, std::chrono::duration<double>(config_.pose.imu_wait_s),
+  imu_cv_.wait_for(lock, std::chrono::duration<double>(policy_.imu_wait_s),
                    [&] { return imu_newest_s_ >= t; });
 }
 
-bool FramePipeline::updateCameraFromImu(const FrameInput& in, const TfLookup* tf, PoseIssue* issue) {
+bool FramePoseSource::updateCameraFromImu(const FrameInput& in, const TfLookup* tf, PoseIssue* issue) {
   std::string imu_frame;
   {
     std::lock_guard<std::mutex> lock(imu_mutex_);
@@ -248,7 +272,7 @@ bool FramePipeline::updateCameraFromImu(const FrameInput& in, const TfLookup* tf
   }
   const bool known = have_camera_from_imu_ && pair == camera_from_imu_pair_;
   TfResult t;
-  if (tf != nullptr) t = tf->lookup(cam, imu_frame, ros::Time(0), known ? 0.0 : config_.pose.tf_timeout_s);
+  if (tf != nullptr) t = tf->lookup(cam, imu_frame, ros::Time(0), known ? 0.0 : policy_.tf_timeout_s);
   if (!t.ok) {
     if (known) return true;  // mounting is static in practice: keep the rotation we have
     issue->kind = "missing_tf_imu";
@@ -272,9 +296,9 @@ bool FramePipeline::updateCameraFromImu(const FrameInput& in, const TfLookup* tf
 
 // ---- pose sources --------------------------------------------------------------------------------
 
-bool FramePipeline::heightAt(const FrameInput& in, const TfLookup* tf, double* height, double* age,
+bool FramePoseSource::heightAt(const FrameInput& in, const TfLookup* tf, double* height, double* age,
                              PoseIssue* issue) {
-  const PosePolicy& p = config_.pose;
+  const PosePolicy& p = policy_;
   *age = 0.0;
   if (p.height_source == HeightSourceKind::kFixed) {
     *height = p.fixed.height;
@@ -297,9 +321,9 @@ bool FramePipeline::heightAt(const FrameInput& in, const TfLookup* tf, double* h
   return true;
 }
 
-FramePipeline::RawPose FramePipeline::lookupPose(const FrameInput& in, const TfLookup* tf) {
+FramePoseSource::RawPose FramePoseSource::lookupPose(const FrameInput& in, const TfLookup* tf) {
   RawPose r;
-  const PosePolicy& p = config_.pose;
+  const PosePolicy& p = policy_;
   r.source = priorOf(p.source);
   r.height_source = priorOf(p.height_source);
   double height = p.fixed.height, height_age = 0.0;
@@ -403,6 +427,64 @@ FramePipeline::RawPose FramePipeline::lookupPose(const FrameInput& in, const TfL
   return r;
 }
 
+PoseStep FramePoseSource::estimate(const FrameInput& in, const TfLookup* tf) {
+  PoseStep r;
+  const auto t_pose = Clock::now();
+  CameraPose pose;
+  const PosePolicy& p = policy_;
+  RawPose raw = lookupPose(in, tf);
+  r.issue = raw.issue;
+  if (raw.ok) {
+    have_last_ = true;
+    last_pose_ = raw.pose;
+    last_source_ = raw.source;
+    last_height_source_ = raw.height_source;
+    last_data_stamp_ = in.stamp - ros::Duration(std::min(raw.age, in.stamp.toSec()));
+  }
+  r.pose_ms = msSince(t_pose);
+  if (raw.ok && raw.age <= p.max_pose_age_s) {
+    pose = raw.pose;
+    r.prior.source = raw.source;
+    r.prior.height_source = raw.height_source;
+    r.prior.age_s = raw.age;
+    r.status = std::string("ok (") + poseSourceName(p.source) + ", age " + fmtS(raw.age) + " s)";
+  } else if (!have_last_) {
+    r.outcome = FrameOutcome::kWaitingForPose;
+    r.status = "waiting for pose (" + std::string(poseSourceName(p.source)) + "): " + raw.status;
+    return r;
+  } else {
+    const double age = raw.ok ? raw.age : std::abs((in.stamp - last_data_stamp_).toSec());
+    const std::string why = raw.ok ? "pose age " + fmtS(age) + " s > max_pose_age " + fmtS(p.max_pose_age_s) + " s"
+                                   : raw.status;
+    r.prior.stale = true;
+    r.prior.age_s = age;
+    switch (p.on_stale) {
+      case StalePolicy::kSkip:
+        r.outcome = FrameOutcome::kSkippedStale;
+        r.status = "stale, frame skipped (on_stale_pose skip): " + why;
+        return r;
+      case StalePolicy::kLast:
+        pose = last_pose_;
+        r.prior.source = last_source_;
+        r.prior.height_source = last_height_source_;
+        r.status = "stale, using the last pose (on_stale_pose last): " + why;
+        break;
+      case StalePolicy::kFixed:
+        pose = p.fixed;
+        r.prior.source = PriorSource::kFixed;
+        r.prior.height_source = PriorSource::kFixed;
+        r.status = "stale, using the fixed pose (on_stale_pose fixed): " + why;
+        break;
+    }
+  }
+  r.prior.pitch = pose.pitch;
+  r.prior.roll = pose.roll;
+  r.prior.height = pose.height;
+  r.outcome = FrameOutcome::kDepth;
+  r.pose = pose;
+  return r;
+}
+
 // ---- the frame -----------------------------------------------------------------------------------
 
 FrameResult FramePipeline::process(const FrameInput& in, const TfLookup* tf, bool want_cpp_map) {
@@ -413,58 +495,18 @@ FrameResult FramePipeline::process(const FrameInput& in, const TfLookup* tf, boo
   last_width_ = in.intrinsics.width;
   last_height_ = in.intrinsics.height;
 
-  const auto t_pose = Clock::now();
   CameraPose pose;
-  const PosePolicy& p = config_.pose;
   if (usesPose()) {
-    RawPose raw = lookupPose(in, tf);
-    r.issue = raw.issue;
-    if (raw.ok) {
-      have_last_ = true;
-      last_pose_ = raw.pose;
-      last_source_ = raw.source;
-      last_height_source_ = raw.height_source;
-      last_data_stamp_ = in.stamp - ros::Duration(std::min(raw.age, in.stamp.toSec()));
-    }
-    r.pose_ms = msSince(t_pose);
-    if (raw.ok && raw.age <= p.max_pose_age_s) {
-      pose = raw.pose;
-      r.prior.source = raw.source;
-      r.prior.height_source = raw.height_source;
-      r.prior.age_s = raw.age;
-      r.pose_status = std::string("ok (") + poseSourceName(p.source) + ", age " + fmtS(raw.age) + " s)";
-    } else if (!have_last_) {
-      r.outcome = FrameOutcome::kWaitingForPose;
-      r.pose_status = "waiting for pose (" + std::string(poseSourceName(p.source)) + "): " + raw.status;
+    PoseStep step = pose_->estimate(in, tf);
+    r.issue = step.issue;
+    r.pose_ms = step.pose_ms;
+    r.pose_status = step.status;
+    r.prior = step.prior;
+    if (step.outcome != FrameOutcome::kDepth) {
+      r.outcome = step.outcome;
       return r;
-    } else {
-      const double age = raw.ok ? raw.age : std::abs((in.stamp - last_data_stamp_).toSec());
-      const std::string why = raw.ok ? "pose age " + fmtS(age) + " s > max_pose_age " + fmtS(p.max_pose_age_s) + " s"
-                                     : raw.status;
-      r.prior.stale = true;
-      r.prior.age_s = age;
-      switch (p.on_stale) {
-        case StalePolicy::kSkip:
-          r.outcome = FrameOutcome::kSkippedStale;
-          r.pose_status = "stale, frame skipped (on_stale_pose skip): " + why;
-          return r;
-        case StalePolicy::kLast:
-          pose = last_pose_;
-          r.prior.source = last_source_;
-          r.prior.height_source = last_height_source_;
-          r.pose_status = "stale, using the last pose (on_stale_pose last): " + why;
-          break;
-        case StalePolicy::kFixed:
-          pose = p.fixed;
-          r.prior.source = PriorSource::kFixed;
-          r.prior.height_source = PriorSource::kFixed;
-          r.pose_status = "stale, using the fixed pose (on_stale_pose fixed): " + why;
-          break;
-      }
     }
-    r.prior.pitch = pose.pitch;
-    r.prior.roll = pose.roll;
-    r.prior.height = pose.height;
+    pose = step.pose;
   } else {
     r.prior.source = PriorSource::kNone;
     r.prior.height_source = PriorSource::kNone;

@@ -26,6 +26,7 @@
 #include "pose_aware_depth/core/render.h"
 #include "pose_aware_depth/core/scene.h"
 #include "pose_aware_depth/core/trajectory.h"
+#include "pose_aware_depth/ros/compressed_image.h"
 #include "pose_aware_depth/ros/sensor_sequence.h"
 
 namespace pose_aware_depth {
@@ -87,6 +88,7 @@ void SequenceBagParams::validate() const {
   if (!accel_bias.allFinite() || !gyro_bias.allFinite()) fail("--accel-bias and --gyro-bias must be finite");
   if (!(std::isfinite(image_noise_sigma) && image_noise_sigma >= 0.0)) fail("--image-noise must be finite and >= 0");
   if (scene_id < 0) fail("--scene must be >= 0");
+  if (jpeg_quality < 1 || jpeg_quality > 100) fail("--jpeg-quality must be in [1, 100]");
 }
 
 SequenceBagSummary writeSequenceBag(const SequenceBagParams& params, const std::string& out_path,
@@ -136,9 +138,19 @@ SequenceBagSummary writeSequenceBag(const SequenceBagParams& params, const std::
       last_ns = std::max(last_ns, seq.emitUpTo(ns, sinks));
       const SensorSequence::Frame f = seq.frame(k);
       const ros::Time stamp = f.image->header.stamp;
-      bag.write(sb::kImageTopic, stamp, *f.image);
-      bag.write(sb::kInfoTopic, stamp, *f.info);
-      bag.write(sb::kDepthGtTopic, stamp, *f.depth_gt);
+      if (params.compressed) {
+        bag.write(sb::kCompressedImageTopic, stamp,
+                  *ros_conv::compressRgb(f.rendered.rgb, f.image->header, ros_conv::ColourCodec::kJpeg,
+                                         params.jpeg_quality));
+        bag.write(sb::kInfoTopic, stamp, *f.info);
+        bag.write(sb::kCompressedDepthTopic, stamp,
+                  *ros_conv::compressDepth(f.rendered.depth, f.depth_gt->header,
+                                           ros_conv::CompressedDepthEncoding::k16UC1));
+      } else {
+        bag.write(sb::kImageTopic, stamp, *f.image);
+        bag.write(sb::kInfoTopic, stamp, *f.info);
+        bag.write(sb::kDepthGtTopic, stamp, *f.depth_gt);
+      }
       last_ns = std::max(last_ns, ns);
 
       const FrameRecord& rec = f.record;

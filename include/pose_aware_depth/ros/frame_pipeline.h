@@ -132,6 +132,64 @@ struct FrameResult {
   double cpp_ms = 0.0;          ///< time spent on the published CPP map
 };
 
+/// The pose part of one frame (FramePoseSource::estimate).
+struct PoseStep {
+  /// kDepth: `pose` is to be used (fresh, or stale with on_stale_pose last / fixed); otherwise no
+  /// pose this frame (waiting for the first one, or stale with on_stale_pose skip).
+  FrameOutcome outcome = FrameOutcome::kWaitingForPose;
+  CameraPose pose;         ///< valid when outcome is kDepth
+  PosePriorInfo prior;     ///< pitch, roll, height set when outcome is kDepth; source, age, stale always
+  std::string status;      ///< one line, as FrameResult::pose_status
+  PoseIssue issue;         ///< set when the pose source reported a problem this frame
+  double pose_ms = 0.0;    ///< time spent (includes tf / IMU waits)
+};
+
+/// The per-frame pose prior of the nodelet: pose source (imu / tf / fixed / predicted), height source
+/// and the staleness policy, with the state they keep between frames (IMU estimate, camera <- IMU
+/// mounting, last pose). FramePipeline runs it before the predictor; `padepth bag-to-dataset` runs it
+/// alone, so a dataset made from a bag carries exactly the prior the nodelet would give at run time.
+/// Threads as FramePipeline: estimate() from one thread, addImu() from any.
+class FramePoseSource {
+ public:
+  /// `policy` as validated by PosePolicy::validate() (frames without a leading '/'). `regressor`
+  /// (not owned, may be null) is needed for pose_source predicted only: InputError without it.
+  FramePoseSource(const PosePolicy& policy, const ImuGravityEstimatorParams& imu, PoseRegressor* regressor);
+  const PosePolicy& policy() const { return policy_; }
+  bool needsImu() const { return policy_.source == PoseSourceKind::kImu; }
+  bool needsTf() const;
+  ImuAddResult addImu(const ImuMeasurement& sample, const std::string& imu_frame);
+  ImuGravityStatus imuStatus() const { return imu_.status(); }
+  void resetImu() { imu_.reset(); }
+  /// The pose for one frame (rgb is read by pose_source predicted only). tf may be null when
+  /// needsTf() is false.
+  PoseStep estimate(const FrameInput& in, const TfLookup* tf);
+
+ private:
+  struct RawPose;
+  RawPose lookupPose(const FrameInput& in, const TfLookup* tf);
+  bool heightAt(const FrameInput& in, const TfLookup* tf, double* height, double* age, PoseIssue* issue);
+  bool updateCameraFromImu(const FrameInput& in, const TfLookup* tf, PoseIssue* issue);
+  void waitForImu(const ros::Time& stamp);
+
+  PosePolicy policy_;
+  PoseRegressor* regressor_ = nullptr;
+
+  ImuGravityEstimator imu_;
+  mutable std::mutex imu_mutex_;
+  std::condition_variable imu_cv_;
+  std::string imu_frame_;
+  double imu_newest_s_ = -std::numeric_limits<double>::infinity();
+  bool have_camera_from_imu_ = false;
+  std::string camera_from_imu_pair_;  // "camera<-imu" the rotation was looked up for
+
+  // The most recent pose any source delivered (for on_stale_pose last).
+  bool have_last_ = false;
+  CameraPose last_pose_;
+  PriorSource last_source_ = PriorSource::kNone;
+  PriorSource last_height_source_ = PriorSource::kNone;
+  ros::Time last_data_stamp_;
+};
+
 class FramePipeline {
  public:
   /// Loads the model(s) and checks the configuration: ModelLoadError (naming the path and the reason)
@@ -151,15 +209,15 @@ class FramePipeline {
   /// True when the ceiling override differs from the contract's.
   bool ceilingOverridden() const { return ceiling_override_; }
   /// Whether IMU samples are consumed (pose_source imu).
-  bool needsImu() const { return config_.pose.source == PoseSourceKind::kImu && usesPose(); }
+  bool needsImu() const { return pose_->needsImu() && usesPose(); }
   /// Whether tf is consulted (tf source, tf height, or the camera <- imu rotation).
   bool needsTf() const;
 
   /// Feeds one IMU sample measured in frame `imu_frame` (the Imu header's frame_id). Thread-safe.
   ImuAddResult addImu(const ImuMeasurement& sample, const std::string& imu_frame);
-  ImuGravityStatus imuStatus() const { return imu_.status(); }
+  ImuGravityStatus imuStatus() const { return pose_->imuStatus(); }
   /// Forgets the IMU estimate (e.g. when the clock jumped backwards).
-  void resetImu() { imu_.reset(); }
+  void resetImu() { pose_->resetImu(); }
 
   /// Runs one frame. tf may be null when needsTf() is false. want_cpp_map: also compute the CPP map at
   /// the published resolution. Throws InputError only for a frame the predictor cannot take (which
@@ -167,32 +225,12 @@ class FramePipeline {
   FrameResult process(const FrameInput& in, const TfLookup* tf, bool want_cpp_map);
 
  private:
-  struct RawPose;
-  RawPose lookupPose(const FrameInput& in, const TfLookup* tf);
-  bool heightAt(const FrameInput& in, const TfLookup* tf, double* height, double* age, PoseIssue* issue);
-  bool updateCameraFromImu(const FrameInput& in, const TfLookup* tf, PoseIssue* issue);
-  void waitForImu(const ros::Time& stamp);
-
   FramePipelineConfig config_;
   std::unique_ptr<DepthPredictor> predictor_;
   std::unique_ptr<PoseRegressor> regressor_;
+  std::unique_ptr<FramePoseSource> pose_;
   double ceiling_m_ = 3.0;
   bool ceiling_override_ = false;
-
-  ImuGravityEstimator imu_;
-  mutable std::mutex imu_mutex_;
-  std::condition_variable imu_cv_;
-  std::string imu_frame_;
-  double imu_newest_s_ = -std::numeric_limits<double>::infinity();
-  bool have_camera_from_imu_ = false;
-  std::string camera_from_imu_pair_;  // "camera<-imu" the rotation was looked up for
-
-  // The most recent pose any source delivered (for on_stale_pose last).
-  bool have_last_ = false;
-  CameraPose last_pose_;
-  PriorSource last_source_ = PriorSource::kNone;
-  PriorSource last_height_source_ = PriorSource::kNone;
-  ros::Time last_data_stamp_;
 
   std::unique_ptr<CppEncoder> cpp_encoder_;  // for the published CPP map, rebuilt when intrinsics change
   int last_width_ = 0;

@@ -8,6 +8,8 @@
 //   /camera/color/camera_info   sensor_msgs/CameraInfo, same header as the image (D = 0, plumb_bob)
 //   /camera/depth_gt/image      sensor_msgs/Image 32FC1, z-depth in metres, NaN invalid (REP 118),
 //                               same header (stamp, camera_color_optical_frame) as the colour image
+//   (compressed bags: /camera/color/image_raw/compressed and /camera/depth_gt/image/compressedDepth
+//   instead of the colour and depth topics, see SequenceBagParams::compressed)
 //   /imu/data_raw               sensor_msgs/Imu in imu_link: angular velocity (rad/s) and specific
 //                               force (m/s^2, REP 145: +g up at rest) with white noise and constant
 //                               biases; no orientation (orientation_covariance[0] = -1)
@@ -38,6 +40,9 @@ namespace sequence_bag {
 constexpr const char* kImageTopic = "/camera/color/image_raw";
 constexpr const char* kInfoTopic = "/camera/color/camera_info";
 constexpr const char* kDepthGtTopic = "/camera/depth_gt/image";
+/// With SequenceBagParams::compressed, in image_transport's naming, instead of the two above.
+constexpr const char* kCompressedImageTopic = "/camera/color/image_raw/compressed";
+constexpr const char* kCompressedDepthTopic = "/camera/depth_gt/image/compressedDepth";
 constexpr const char* kImuTopic = "/imu/data_raw";
 constexpr const char* kTfTopic = "/tf";
 constexpr const char* kTfStaticTopic = "/tf_static";
@@ -70,6 +75,12 @@ struct SequenceBagParams {
   /// Also write the frames as a dataset folder (dataset_io.h; ids 0..n-1, splits/test.txt lists all),
   /// so `padepth eval` can score exactly the frames the bag holds. Empty: no folder.
   std::string dataset_dir;
+  /// Record colour and depth as a robot's compressed image_transport topics: colour as
+  /// sensor_msgs/CompressedImage JPEG ("rgb8; jpeg compressed bgr8", quality jpeg_quality) on
+  /// kCompressedImageTopic, depth as compressedDepth 16UC1 PNG (millimetres) on kCompressedDepthTopic
+  /// (compressed_image.h). The dataset folder keeps the uncompressed frames.
+  bool compressed = false;
+  int jpeg_quality = 90;  ///< 1..100
 
   /// Throws InputError naming the parameter (non-positive rates or size, unknown preset, ...).
   void validate() const;

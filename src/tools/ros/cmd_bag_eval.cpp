@@ -9,11 +9,11 @@
 #include <string>
 #include <vector>
 
+#include "bag_flags.h"
 #include "cli.h"
 #include "pose_aware_depth/core/error.h"
 #include "pose_aware_depth/inference/depth_predictor.h"
 #include "pose_aware_depth/ros/bag_eval.h"
-#include "pose_aware_depth/ros/yaml_config.h"
 
 namespace pose_aware_depth {
 namespace {
@@ -45,19 +45,12 @@ int runBagEval(const std::vector<std::string>& raw_args) {
   p.option("bag", "BAG", "input bag (e.g. from `padepth synth-bag`)", "", true)
       .option("model", "MODEL.pt", "depth model; repeat --model to compare several side by side on the same frames",
               "", true)
-      .option("report", "DIR", "output folder (created): metrics.json, report.md, breakdown.png", "", true)
-      .option("config", "FILE", "nodelet parameter file (key: value YAML, e.g. config/default.yaml); the flags below "
-                                "override it")
-      .option("pose-source", "imu|tf|fixed|predicted", "pose given to the models (default: the config's, else imu)")
-      .option("pose-model", "POSE.pt", "pose regressor for --pose-source predicted (the config's pose_model_path)")
-      .option("image-topic", "T", "rectified colour images", "/camera/color/image_raw")
-      .option("info-topic", "T", "camera_info of the colour images", "/camera/color/camera_info")
-      .option("gt-topic", "T", "ground-truth depth (32FC1 m, NaN invalid; or 16UC1 mm), registered to the colour image",
-              "/camera/depth_gt/image")
-      .option("imu-topic", "T", "sensor_msgs/Imu for --pose-source imu", "/imu/data_raw")
-      .option("tf-topic", "T", "tf topic", "/tf")
-      .option("tf-static-topic", "T", "static tf topic", "/tf_static")
-      .option("true-gravity-frame", "F", "gravity-aligned frame (z up) of the TRUE pose used for the breakdowns "
+      .option("report", "DIR", "output folder (created): metrics.json, report.md, breakdown.png", "", true);
+  bag_flags::addPoseFlags(p, /*with_pose_model=*/true);
+  bag_flags::addTopicFlags(
+      p, "ground-truth depth (32FC1 m, NaN invalid; 16UC1 mm; or CompressedImage compressedDepth), registered to "
+         "the colour image");
+  p.option("true-gravity-frame", "F", "gravity-aligned frame (z up) of the TRUE pose used for the breakdowns "
                                          "(default: the config's gravity_frame, else odom)")
       .option("true-floor-frame", "F", "floor frame (z = 0 on the floor) of the TRUE height (default: the config's "
                                        "floor_frame, else base_footprint)")
@@ -94,33 +87,8 @@ int runBagEval(const std::vector<std::string>& raw_args) {
   o.bag_path = p.str("bag");
   o.model_paths = models;
   FramePipelineConfig& c = o.pipeline;
-  bool explicit_height_source = false;
-  if (p.isSet("config")) {
-    const std::string path = p.str("config");
-    const std::map<std::string, YamlValue> values = readSimpleYaml(path);
-    std::vector<std::string> ignored;
-    applyPipelineParameters(values, path, &c, &ignored);
-    explicit_height_source = values.count("height_source") && !values.at("height_source").text.empty() &&
-                             values.at("height_source").text != "auto";
-  }
-  if (p.isSet("pose-source")) {
-    try {
-      c.pose.source = parsePoseSource(p.str("pose-source"), "--pose-source");
-    } catch (const InputError& e) {
-      throw cli::UsageError(e.what());
-    }
-    if (!explicit_height_source) c.pose.height_source = parseHeightSource("", c.pose.source);
-  }
-  if (p.isSet("pose-model")) c.pose_model_path = p.str("pose-model");
-  if (c.pose.source == PoseSourceKind::kPredicted && c.pose_model_path.empty()) {
-    throw cli::UsageError("--pose-source predicted needs --pose-model POSE.pt (a pose regressor from `padepth train-pose`)");
-  }
-  o.topics.image = p.str("image-topic");
-  o.topics.info = p.str("info-topic");
-  o.topics.gt = p.str("gt-topic");
-  o.topics.imu = p.str("imu-topic");
-  o.topics.tf = p.str("tf-topic");
-  o.topics.tf_static = p.str("tf-static-topic");
+  bag_flags::applyPoseFlags(p, &c, /*with_pose_model=*/true);
+  o.topics = bag_flags::topics(p);
   o.true_gravity_frame = p.isSet("true-gravity-frame") ? p.str("true-gravity-frame") : c.pose.gravity_frame;
   o.true_floor_frame = p.isSet("true-floor-frame") ? p.str("true-floor-frame") : c.pose.floor_frame;
   o.stamp_tolerance_s = p.num("stamp-tolerance");

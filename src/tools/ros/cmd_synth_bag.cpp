@@ -61,6 +61,10 @@ int runSynthBag(const std::vector<std::string>& args) {
       .option("threads", "N", "render threads (0: all cores)", "0")
       .option("dataset", "DIR", "also write the frames as a dataset folder (docs/DATASET.md; ids 0..n-1, "
                                 "splits/test.txt lists all) for `padepth eval` on the same frames")
+      .flag("compressed", "record colour and depth as a robot records them compressed: "
+                          "/camera/color/image_raw/compressed (CompressedImage JPEG) and "
+                          "/camera/depth_gt/image/compressedDepth (16UC1 PNG, mm) instead of the raw topics")
+      .option("jpeg-quality", "Q", "JPEG quality of --compressed colour, 1..100", "90")
       .flag("quiet", "no progress on stderr");
   p.epilog(
       "Topics: /camera/color/image_raw (rgb8) + /camera/color/camera_info, /camera/depth_gt/image (32FC1 m,\n"
@@ -70,7 +74,8 @@ int runSynthBag(const std::vector<std::string>& args) {
       "Size: about 0.35 MB per 320x240 frame with lz4 (docs/BAG_EVAL.md); 20 s at 15 Hz is ~100 MB.\n\n"
       "examples:\n"
       "  padepth synth-bag --preset interiornet --seconds 20 --rate 15 --seed 1 --out run.bag\n"
-      "  padepth synth-bag --preset scannet --seconds 3 --out short.bag --dataset short_ds");
+      "  padepth synth-bag --preset scannet --seconds 3 --out short.bag --dataset short_ds\n"
+      "  padepth synth-bag --seconds 3 --compressed --out robot.bag   # as `rosbag record` of compressed topics");
   if (!p.parse(args)) return 0;
 
   SequenceBagParams sp;
@@ -98,6 +103,8 @@ int runSynthBag(const std::vector<std::string>& args) {
   sp.image_noise_sigma = p.num("image-noise");
   sp.threads = p.integer("threads");
   if (p.isSet("dataset")) sp.dataset_dir = p.str("dataset");
+  sp.compressed = p.on("compressed");
+  sp.jpeg_quality = p.integer("jpeg-quality");
   try {
     sp.validate();
   } catch (const InputError& e) {

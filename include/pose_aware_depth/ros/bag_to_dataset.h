@@ -1,0 +1,76 @@
+#pragma once
+// A recorded bag -> a dataset folder (docs/DATASET.md) for fine-tuning (`padepth bag-to-dataset`).
+//
+// Input: colour (sensor_msgs/Image, or CompressedImage jpeg / png), depth registered to the colour
+// camera (Image 16UC1 mm / 32FC1 m, or CompressedImage compressedDepth / 16-bit png), the colour
+// camera_info, and the IMU and / or tf the pose source needs; the topics are bag-eval's.
+//
+// The pose prior of each frame comes from FramePoseSource, the nodelet's own per-frame pose code
+// (pose source imu / tf / fixed, height source, max_pose_age), fed in bag-time order as bag-eval
+// feeds it: /tf_static first, then /tf and the IMU as they stream, and a frame is taken once the
+// stream is reorder_window_s past its stamp. So training sees exactly the prior the robot will give
+// at run time. The pose source runs on every colour image (its state evolves as in the nodelet);
+// a frame whose pose is missing (source still waiting) or stale (older than max_pose_age, whatever
+// on_stale_pose says) is skipped and counted: a stale prior is not a label.
+//
+// Frame selection, in this order: a pose (above); --every N keeps colour images whose index i in
+// stamp order has i % N == 0; --min-motion-deg / --min-motion-m keep a frame only when the camera
+// turned at least that many degrees or moved at least that many metres since the last kept frame
+// (measured on the tf chain gravity_frame <- camera when tf has it, else on the prior: the change of
+// the gravity direction and of the height); then camera_info and depth with the same stamp (within
+// stamp_tolerance_s), decodable images, and the size of the first kept frame.
+//
+// Output rows: id = the colour image's index i in the bag (stamp order, so --every 1 gives the ids of
+// `padepth synth-bag --dataset`), scene_id, pitch / roll / height = the prior, intrinsics from the
+// camera_info (P when set, else K), T_world_cam = worldFromCameraRotation(0, pitch, roll) with
+// translation (0, 0, height) (DATASET.md: yaw and x, y are not used). Splits: one bag is one scene,
+// split into contiguous blocks of time (train first, then val, then test) so neighbouring frames do
+// not straddle train and test.
+//
+// Nothing is written half: the folder is built under a temporary name beside `out_dir` and renamed
+// at the end; on any error the temporary folder is removed and `out_dir` is left as it was.
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "pose_aware_depth/ros/bag_eval.h"
+#include "pose_aware_depth/ros/frame_pipeline.h"
+
+namespace pose_aware_depth {
+
+struct BagToDatasetOptions {
+  std::string bag_path;
+  std::string out_dir;
+  bool overwrite = false;            ///< replace an existing out_dir (only once the new one is complete)
+  BagEvalTopics topics;              ///< image, info, gt (= depth), imu, tf, tf_static
+  PosePolicy pose;                   ///< pose_source imu / tf / fixed (predicted is refused)
+  ImuGravityEstimatorParams imu;
+  double stamp_tolerance_s = 0.001;  ///< image / camera_info / depth pairing, s
+  double reorder_window_s = 0.5;     ///< bag time read past a frame before its pose is taken, s
+  std::int64_t every = 1;            ///< keep colour image i when i % every == 0 (>= 1)
+  double min_motion_deg = 0.0;       ///< 0 with min_motion_m 0: no motion filter
+  double min_motion_m = 0.0;
+  int scene_id = 0;                  ///< scene_id of every row
+  double val_fraction = 0.1;         ///< contiguous blocks: train, then val, then test
+  double test_fraction = 0.1;
+  std::string temp_dir;              ///< for a reindexed copy of a truncated bag
+  std::function<void(const std::string&)> warn;  ///< each warning as it happens
+};
+
+struct BagToDatasetResult {
+  std::int64_t frames_written = 0;
+  nlohmann::json counts;             ///< every counter (also in meta.json)
+  std::vector<std::string> warnings; ///< first occurrence of each kind, with repeat counts
+  bool complete = true;              ///< false: reading stopped early (damaged bag)
+};
+
+/// Converts the bag. InputError (naming the bag, topic or flag and the fix) for a bag that cannot be
+/// opened, lacks the colour / camera_info / depth topics (or the IMU / tf the pose source needs), an
+/// existing out_dir without `overwrite`, bad options, or when no frame could be converted (the
+/// message lists why); problems of single frames are counted and reported.
+BagToDatasetResult bagToDataset(const BagToDatasetOptions& options);
+
+}  // namespace pose_aware_depth

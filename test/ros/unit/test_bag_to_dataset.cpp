@@ -1,0 +1,365 @@
+// bag-to-dataset: generated bags (raw and compressed) against the generator's own dataset of the same
+// frames, frame selection, and bad bags (no roscore).
+#include <cmath>
+#include <filesystem>
+#include <set>
+
+#include <cv_bridge/cv_bridge.h>
+#include <gtest/gtest.h>
+#include <opencv2/core.hpp>
+#include <rosbag/bag.h>
+#include <tf2_msgs/TFMessage.h>
+
+#include "bag_test_support.h"
+#include "pose_aware_depth/core/camera_pose.h"
+#include "pose_aware_depth/core/dataset_io.h"
+#include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/ros/bag_to_dataset.h"
+#include "pose_aware_depth/ros/compressed_image.h"
+#include "pose_aware_depth/ros/conversions.h"
+
+namespace pose_aware_depth {
+namespace {
+
+namespace fs = std::filesystem;
+constexpr double kDeg = M_PI / 180.0;
+
+/// 5 s of the hand-held walk at 6 Hz, 96x72: long enough for the IMU filter to settle (the live_camera
+/// rostest compares after 3 s too). One raw and one compressed bag with the generator's dataset.
+struct Bags {
+  std::string raw, compressed, dataset;
+  SequenceBagParams params;
+};
+
+const Bags& bags() {
+  static const Bags b = [] {
+    Bags s;
+    s.params.preset = "scannet";
+    s.params.seconds = 5.0;
+    s.params.rate_hz = 6.0;
+    s.params.seed = 11;
+    s.params.width = 96;
+    s.params.height = 72;
+    s.params.threads = 2;
+    s.raw = bagtest::scratchDir() + "/b2d_raw.bag";
+    s.compressed = bagtest::scratchDir() + "/b2d_compressed.bag";
+    s.dataset = bagtest::scratchDir() + "/b2d_synth";
+    SequenceBagParams p = s.params;
+    p.dataset_dir = s.dataset;
+    writeSequenceBag(p, s.raw);
+    p.dataset_dir.clear();
+    p.compressed = true;
+    writeSequenceBag(p, s.compressed);
+    return s;
+  }();
+  return b;
+}
+
+std::string freshOut(const std::string& name) {
+  const std::string d = bagtest::scratchDir() + "/" + name;
+  std::error_code ec;
+  fs::remove_all(d, ec);
+  return d;
+}
+
+BagToDatasetOptions optionsFor(const std::string& bag, const std::string& out) {
+  BagToDatasetOptions o;
+  o.bag_path = bag;
+  o.out_dir = out;
+  return o;  // defaults: bag-eval's topics, pose source imu, height from tf (odom / base_footprint)
+}
+
+double meanAbsDiff(const cv::Mat& a, const cv::Mat& b) {
+  cv::Mat d;
+  cv::absdiff(a, b, d);
+  const cv::Scalar s = cv::mean(d);
+  return (s[0] + s[1] + s[2]) / a.channels();
+}
+
+/// Compares a bag-to-dataset folder with the generator's; returns the worst pitch / roll error (rad)
+/// over frames 3 s or more into the bag.
+double compareWithSynth(const std::string& dir, bool compressed) {
+  const DatasetReader got(dir), want(bags().dataset);
+  EXPECT_EQ(got.size(), want.size());  // the IMU initialises on its first sample: no frame waits
+  double worst = 0.0;
+  int settled = 0;
+  for (std::size_t i = 0; i < got.size(); ++i) {
+    const DatasetFrame g = got.frame(i);
+    const DatasetFrame w = want.frame(want.indexOfId(g.record.id));
+    EXPECT_EQ(g.record.intrinsics.width, w.record.intrinsics.width);
+    EXPECT_DOUBLE_EQ(g.record.intrinsics.fx, w.record.intrinsics.fx);
+    EXPECT_DOUBLE_EQ(g.record.intrinsics.cx, w.record.intrinsics.cx);
+    EXPECT_DOUBLE_EQ(g.record.intrinsics.cy, w.record.intrinsics.cy);
+    // Height from tf (odom -> base_footprint -> camera), written with 17 digits: exact up to float noise.
+    EXPECT_NEAR(g.record.pose.height, w.record.pose.height, 1e-6);
+    // T agrees with the row's pose (DATASET.md).
+    const CameraPose fromT = poseFromWorldTransform(g.record.T_world_cam);
+    EXPECT_NEAR(fromT.pitch, g.record.pose.pitch, 1e-9);
+    EXPECT_NEAR(fromT.height, g.record.pose.height, 1e-9);
+    // Depth: the bag's 32FC1 metres and compressedDepth's millimetres both become the same millimetre
+    // PNG as the generator's (measured: identical), so NaN patterns and values agree exactly.
+    cv::Mat gmm = depthToMillimetres(g.depth), wmm = depthToMillimetres(w.depth);
+    EXPECT_EQ(cv::countNonZero(gmm != wmm), 0) << "frame " << g.record.id;
+    if (compressed) {
+      // JPEG at quality 90 on the noisy renders: bound the mean error at 4 grey levels (see the printed value).
+      const double e = meanAbsDiff(g.rgb, w.rgb);
+      EXPECT_LT(e, 4.0) << "frame " << g.record.id;
+      if (i == 0) std::printf("compressed colour, frame 0: mean abs error %.2f grey levels\n", e);
+    } else {
+      EXPECT_EQ(meanAbsDiff(g.rgb, w.rgb), 0.0) << "frame " << g.record.id;
+    }
+    if (g.record.id / bags().params.rate_hz >= 3.0) {
+      worst = std::max({worst, std::abs(g.record.pose.pitch - w.record.pose.pitch),
+                        std::abs(std::remainder(g.record.pose.roll - w.record.pose.roll, 2 * M_PI))});
+      ++settled;
+    }
+  }
+  EXPECT_GE(settled, 10);
+  return worst;
+}
+
+TEST(BagToDataset, RawBagGivesTheGeneratorsFramesWithTheImuPrior) {
+  const std::string out = freshOut("b2d_raw_out");
+  const BagToDatasetResult r = bagToDataset(optionsFor(bags().raw, out));
+  EXPECT_TRUE(r.complete);
+  EXPECT_EQ(r.frames_written, 30);
+  EXPECT_EQ(r.counts["skipped_stale_pose"], 0);
+  const double worst = compareWithSynth(out, false);
+  // The nodelet's IMU prior against the true pose: the live_camera rostest's bound, 5 deg.
+  RecordProperty("imu_vs_truth_max_deg", std::to_string(worst / kDeg));
+  std::printf("raw bag: worst IMU prior error after 3 s %.2f deg\n", worst / kDeg);
+  EXPECT_LT(worst, 5.0 * kDeg);
+  // Splits: contiguous blocks in time, together every frame once.
+  const auto train = readFrameList(out + "/splits/train.txt");
+  const auto val = readFrameList(out + "/splits/val.txt");
+  const auto test = readFrameList(out + "/splits/test.txt");
+  EXPECT_EQ(train.size(), 24u);
+  EXPECT_EQ(val.size(), 3u);
+  EXPECT_EQ(test.size(), 3u);
+  EXPECT_LT(train.back(), val.front());
+  EXPECT_LT(val.back(), test.front());
+  const nlohmann::json meta = readMetaJson(out + "/meta.json");
+  EXPECT_EQ(meta["generator"], "padepth bag-to-dataset");
+  EXPECT_EQ(meta["pose"]["source"], "imu");
+  EXPECT_EQ(meta["bag"], "b2d_raw.bag");  // the file name, not a machine path
+  EXPECT_FALSE(fs::exists(out + ".partial-" + std::to_string(::getpid())));
+}
+
+TEST(BagToDataset, CompressedBagGivesTheSameFrames) {
+  const std::string out = freshOut("b2d_compressed_out");
+  BagToDatasetOptions o = optionsFor(bags().compressed, out);
+  o.topics.image = sequence_bag::kCompressedImageTopic;
+  o.topics.gt = sequence_bag::kCompressedDepthTopic;
+  const BagToDatasetResult r = bagToDataset(o);
+  EXPECT_EQ(r.frames_written, 30);
+  const double worst = compareWithSynth(out, true);
+  EXPECT_LT(worst, 5.0 * kDeg);
+  EXPECT_EQ(readMetaJson(out + "/meta.json")["topics"]["image_type"], "sensor_msgs/CompressedImage");
+}
+
+TEST(BagToDataset, EveryAndMinimumMotionSelectFrames) {
+  BagToDatasetOptions o = optionsFor(bags().raw, freshOut("b2d_every"));
+  o.every = 4;
+  BagToDatasetResult r = bagToDataset(o);
+  EXPECT_EQ(r.frames_written, 8);  // ids 0, 4, ..., 28
+  EXPECT_EQ(r.counts["skipped_every"], 22);
+  for (const FrameRecord& rec : DatasetReader(o.out_dir).records()) EXPECT_EQ(rec.id % 4, 0);
+
+  // Motion is measured on tf (odom <- camera): a hand-held walk moves ~0.1 m per frame at 6 Hz, so
+  // 1 km keeps only the first frame, and 0.3 m keeps fewer frames than all, each far enough apart.
+  o = optionsFor(bags().raw, freshOut("b2d_motion_far"));
+  o.min_motion_m = 1000.0;
+  r = bagToDataset(o);
+  EXPECT_EQ(r.frames_written, 1);
+  EXPECT_EQ(r.counts["skipped_little_motion"], 29);
+  o = optionsFor(bags().raw, freshOut("b2d_motion"));
+  o.min_motion_m = 0.3;
+  o.min_motion_deg = 30.0;
+  r = bagToDataset(o);
+  EXPECT_GT(r.frames_written, 1);
+  EXPECT_LT(r.frames_written, 30);
+  EXPECT_EQ(r.frames_written + r.counts["skipped_little_motion"].get<std::int64_t>(), 30);
+}
+
+// ---- bad bags ------------------------------------------------------------------------------------
+
+/// A hand-written bag: colour (raw or compressed) 64x48 then `small_from` on 32x24, camera_info,
+/// 32FC1 depth, and tf odom -> cam only at the frames in `tf_frames`. Frames at t = 1 + 0.5 k s.
+struct CustomBag {
+  int frames = 6;
+  int small_from = 1000;
+  std::set<int> tf_frames;
+  bool compressed = false;
+  int corrupt_frame = -1;  // compressed colour with garbage data
+  bool with_depth = true;
+  std::string tf_child = "cam";  // another name: tf never reaches the camera's frame
+};
+
+void writeCustomBag(const std::string& path, const CustomBag& c) {
+  rosbag::Bag bag;
+  bag.open(path, rosbag::bagmode::Write);
+  for (int k = 0; k < c.frames; ++k) {
+    const ros::Time t(1.0 + 0.5 * k);
+    const int w = k >= c.small_from ? 32 : 64, h = k >= c.small_from ? 24 : 48;
+    std_msgs::Header hd;
+    hd.stamp = t;
+    hd.frame_id = "cam";
+    if (c.tf_frames.count(k)) {
+      Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+      T.linear() = worldFromCameraRotation(0.0, 80 * kDeg, 0.0);
+      T.translation() = Eigen::Vector3d(0.1 * k, 0, 1.2);
+      tf2_msgs::TFMessage m;
+      m.transforms.push_back(ros_conv::transformMsg(T, "odom", c.tf_child, t));
+      bag.write("/tf", t, m);  // before the image: a lookup at the image stamp finds it
+    }
+    cv::Mat rgb(h, w, CV_8UC3, cv::Scalar(20 * k, 100, 200));
+    if (c.compressed) {
+      sensor_msgs::CompressedImage m = *ros_conv::compressRgb(rgb, hd, ros_conv::ColourCodec::kPng);
+      if (k == c.corrupt_frame) m.data.assign(50, 7);
+      bag.write("/camera/color/image_raw/compressed", t, m);
+    } else {
+      bag.write("/camera/color/image_raw", t, *cv_bridge::CvImage(hd, "rgb8", rgb).toImageMsg());
+    }
+    CameraIntrinsics K;
+    K.width = w;
+    K.height = h;
+    K.fx = K.fy = w;
+    K.cx = (w - 1) / 2.0;
+    K.cy = (h - 1) / 2.0;
+    bag.write("/camera/color/camera_info", t, *ros_conv::cameraInfoFor(K, hd));
+    if (c.with_depth) {
+      bag.write("/camera/depth_gt/image", t, *ros_conv::depthToMsg(cv::Mat(h, w, CV_32FC1, cv::Scalar(2.5f)), hd));
+    }
+  }
+  bag.close();
+}
+
+BagToDatasetOptions customOptions(const std::string& bag, const std::string& out) {
+  BagToDatasetOptions o = optionsFor(bag, out);
+  o.pose.source = PoseSourceKind::kTf;
+  o.pose.height_source = HeightSourceKind::kTf;
+  o.pose.gravity_frame = "odom";
+  o.pose.floor_frame = "odom";
+  o.reorder_window_s = 0.0;
+  return o;
+}
+
+std::string errorOf(const BagToDatasetOptions& o) {
+  try {
+    bagToDataset(o);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(BagToDataset, MissingAndStalePosesAreSkippedAndCounted) {
+  CustomBag c;
+  c.tf_frames = {2, 3};  // frames 0, 1: no pose yet; 4, 5: the last tf is 0.5 s old > max_pose_age 0.2 s
+  const std::string bag = bagtest::scratchDir() + "/b2d_stale.bag";
+  writeCustomBag(bag, c);
+  const BagToDatasetOptions o = customOptions(bag, freshOut("b2d_stale_out"));
+  const BagToDatasetResult r = bagToDataset(o);
+  EXPECT_EQ(r.counts["skipped_waiting_for_pose"], 2);
+  EXPECT_EQ(r.counts["skipped_stale_pose"], 2);
+  EXPECT_EQ(r.frames_written, 2);
+  const auto recs = DatasetReader(o.out_dir).records();
+  ASSERT_EQ(recs.size(), 2u);
+  EXPECT_EQ(recs[0].id, 2);
+  EXPECT_NEAR(recs[0].pose.pitch, 80 * kDeg, 1e-9);
+  EXPECT_NEAR(recs[0].pose.height, 1.2, 1e-9);
+}
+
+TEST(BagToDataset, ChangingImageSizeAndUndecodableImagesAreCounted) {
+  CustomBag c;
+  c.tf_frames = {0, 1, 2, 3, 4, 5};
+  c.small_from = 4;
+  c.compressed = true;
+  c.corrupt_frame = 1;
+  const std::string bag = bagtest::scratchDir() + "/b2d_sizes.bag";
+  writeCustomBag(bag, c);
+  BagToDatasetOptions o = customOptions(bag, freshOut("b2d_sizes_out"));
+  o.topics.image = "/camera/color/image_raw/compressed";
+  const BagToDatasetResult r = bagToDataset(o);
+  EXPECT_EQ(r.counts["skipped_bad_image"], 1);
+  EXPECT_EQ(r.counts["skipped_size_changed"], 2);
+  EXPECT_EQ(r.frames_written, 3);
+  bool named = false;
+  for (const std::string& w : r.warnings) named = named || w.find("image size changed from 64x48 to 32x24") != std::string::npos;
+  EXPECT_TRUE(named);
+}
+
+TEST(BagToDataset, BadBagsAreClearErrorsAndWriteNothing) {
+  CustomBag c;
+  c.tf_frames = {0, 1, 2};
+  c.with_depth = false;
+  const std::string bag = bagtest::scratchDir() + "/b2d_nodepth.bag";
+  writeCustomBag(bag, c);
+  const std::string out = freshOut("b2d_bad_out");
+  BagToDatasetOptions o = customOptions(bag, out);
+  std::string e = errorOf(o);
+  EXPECT_NE(e.find("has no messages on /camera/depth_gt/image"), std::string::npos) << e;
+  EXPECT_NE(e.find("--gt-topic"), std::string::npos) << e;
+  EXPECT_FALSE(fs::exists(out));
+  o.topics.info = "/camera/info";
+  o.topics.gt = "/camera/color/image_raw";
+  e = errorOf(o);
+  EXPECT_NE(e.find("has no messages on /camera/info"), std::string::npos) << e;
+  EXPECT_NE(e.find("--info-topic"), std::string::npos) << e;
+  // Depth topic of the wrong type.
+  o = customOptions(bag, out);
+  o.topics.gt = "/camera/color/camera_info";
+  e = errorOf(o);
+  EXPECT_NE(e.find("expected sensor_msgs/Image or sensor_msgs/CompressedImage"), std::string::npos) << e;
+  // No pose for any frame: nothing written, the reason listed.
+  CustomBag none;
+  none.tf_frames = {};
+  const std::string bag2 = bagtest::scratchDir() + "/b2d_notf.bag";
+  writeCustomBag(bag2, none);
+  o = customOptions(bag2, out);
+  e = errorOf(o);
+  EXPECT_NE(e.find("has no tf"), std::string::npos) << e;
+  EXPECT_FALSE(fs::exists(out));
+  // Not a bag; missing bag; existing output without --overwrite; predicted pose.
+  o = customOptions(bagtest::scratchDir() + "/missing.bag", out);
+  EXPECT_NE(errorOf(o).find("does not exist"), std::string::npos);
+  o = customOptions(bags().dataset + "/frames.csv", out);
+  EXPECT_NE(errorOf(o).find("is not a ROS bag"), std::string::npos);
+  o = customOptions(bag, bags().dataset);
+  e = errorOf(o);
+  EXPECT_NE(e.find("exists already"), std::string::npos) << e;
+  EXPECT_NE(e.find("--overwrite"), std::string::npos) << e;
+  o = customOptions(bag, out);
+  o.pose.source = PoseSourceKind::kPredicted;
+  EXPECT_NE(errorOf(o).find("predicted"), std::string::npos);
+}
+
+TEST(BagToDataset, OverwriteReplacesOnlyWhenTheNewFolderIsComplete) {
+  CustomBag c;
+  c.tf_frames = {0, 1, 2, 3, 4, 5};
+  const std::string bag = bagtest::scratchDir() + "/b2d_ok.bag";
+  writeCustomBag(bag, c);
+  const std::string out = freshOut("b2d_overwrite");
+  BagToDatasetOptions o = customOptions(bag, out);
+  EXPECT_EQ(bagToDataset(o).frames_written, 6);
+  // A failing run (tf never reaches the camera frame: no frame has a pose) leaves the old folder as it was.
+  o.overwrite = true;
+  CustomBag wrong;
+  wrong.tf_frames = {0, 1, 2, 3, 4, 5};
+  wrong.tf_child = "other_frame";
+  const std::string bag2 = bagtest::scratchDir() + "/b2d_wrong_tf.bag";
+  writeCustomBag(bag2, wrong);
+  o.bag_path = bag2;
+  const std::string e = errorOf(o);
+  EXPECT_NE(e.find("no frame could be converted"), std::string::npos) << e;
+  EXPECT_EQ(DatasetReader(out).size(), 6u);
+  // A successful one replaces it.
+  EXPECT_NE(e.find("waiting"), std::string::npos) << e;  // the reason is listed
+  o.bag_path = bag;
+  o.every = 2;
+  EXPECT_EQ(bagToDataset(o).frames_written, 3);
+  EXPECT_EQ(DatasetReader(out).size(), 3u);
+}
+
+}  // namespace
+}  // namespace pose_aware_depth
