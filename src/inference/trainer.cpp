@@ -785,8 +785,9 @@ Trainer::Trainer(const TrainOptions& options, TrainingData data) : impl_(new Imp
   if (path.empty()) {
     path = makeInitialModel(s.opt, &tmp_dir, &s.init_record);
   } else {
-    std::error_code ec;
-    s.init_record = {{"source", "file"}, {"path", fs::absolute(path, ec).lexically_normal().string()}};
+    // Fine-tuning: the parent is named by its file name and weights digest (the same FNV-1a as the
+    // training record's best_weights_digest), never by a machine path.
+    s.init_record = {{"source", "file"}, {"file", fs::path(path).filename().string()}};
   }
   try {
     s.module = loadModelWithContract(path, &s.contract);
@@ -796,6 +797,24 @@ Trainer::Trainer(const TrainOptions& options, TrainingData data) : impl_(new Imp
       s.init_record["previous_training"] = s.contract.document["training"];
     }
     checkModule(s.module, s.contract, s.opt, tmp_dir.empty() ? path : s.opt.model.arch + " from make_models.py");
+    if (tmp_dir.empty()) {
+      s.init_record["weights_digest"] = hex64(digest(stateTensors(s.module)));
+      // The targets are normalised over the trainer's fixed range: a parent made for another range
+      // would be taught the wrong scale.
+      if (s.opt.task == TrainTask::kDepth &&
+          (s.contract.depth_min_m != kMinDepthM || s.contract.depth_max_m != kMaxDepthM)) {
+        throw ModelLoadError("model '" + path + "' predicts depth in [" + std::to_string(s.contract.depth_min_m) +
+                             ", " + std::to_string(s.contract.depth_max_m) + "] m, but `padepth train` trains on [" +
+                             std::to_string(kMinDepthM) + ", " + std::to_string(kMaxDepthM) +
+                             "] m: fine-tune a model with the standard range, or train one with --arch");
+      }
+      s.init_record["contract"] = {{"width", s.contract.input_width},
+                                   {"height", s.contract.input_height},
+                                   {"pose_encoding", poseEncodingName(s.contract.pose_encoding)},
+                                   {"ceiling_m", s.contract.ceiling_m},
+                                   {"depth_min_m", s.contract.depth_min_m},
+                                   {"depth_max_m", s.contract.depth_max_m}};
+    }
   } catch (...) {
     if (!tmp_dir.empty()) fs::remove_all(tmp_dir);
     throw;
@@ -895,6 +914,18 @@ TrainReport Trainer::run(const StopCallback& stop) {
                                                                              " at step " + std::to_string(s.best_step) + ")");
     bar.message(m.str());
   };
+
+  // Fine-tuning: the parent's validation loss on this data, before the first step, so the record
+  // (and the user) can see what fine-tuning gained. Not a candidate for the saved model.
+  if (s.step == 0 && s.init_record.value("source", "") == "file" && !s.init_record.contains("val_loss")) {
+    const auto t0 = Clock::now();
+    const ValResult v0 = s.validate();
+    rep.validation_s += secondsSince(t0);
+    s.init_record["val_loss"] = v0.loss;
+    rep.init_val_loss = v0.loss;
+    bar.message("parent model " + s.init_record.value("file", std::string()) + ": validation loss " +
+                std::to_string(v0.loss) + " before fine-tuning");
+  }
 
   bool stopped_by_max = false;
   while (s.epoch < s.opt.epochs && !stopped_by_max && !rep.interrupted) {

@@ -34,6 +34,7 @@
 // No Torch header is included here (the tools and tests compile without Torch's headers).
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -195,6 +196,8 @@ struct TrainReport {
   std::vector<double> step_losses;                          ///< this run, in order
   std::vector<std::pair<std::int64_t, double>> val_history; ///< (step, validation loss), this run
   double best_val_loss = 0.0;   ///< depth: L1 on normalised depth; pose: mean of |pitch|,|roll|,|height|
+  /// Started from a model file (--init): its validation loss before the first step (NaN otherwise).
+  double init_val_loss = std::numeric_limits<double>::quiet_NaN();
   std::int64_t best_step = -1;
   /// Pose task: per-output mean absolute validation errors of the best model.
   double best_val_pitch_deg = 0.0, best_val_roll_deg = 0.0, best_val_height_m = 0.0;

@@ -45,6 +45,15 @@ int runTrain(const std::vector<std::string>& args) {
   if (!o.resume && has_init == has_arch) {
     throw cli::UsageError("give exactly one of --init MODEL.pt or --arch unet|compact");
   }
+  if (has_init) {
+    // Fine-tuning keeps the parent's contract: input size, pose encoding, ceiling and depth range.
+    for (const char* f : {"width", "height", "base", "poolings"}) {
+      if (p.isSet(f)) {
+        throw cli::UsageError(std::string("--") + f + " is for --arch: with --init the input size and architecture "
+                              "come from MODEL.pt's contract (fine-tuning keeps them); leave it out");
+      }
+    }
+  }
   if (has_arch) {
     o.model.arch = p.str("arch");
     if (o.model.arch != "unet" && o.model.arch != "compact") {

@@ -1,6 +1,7 @@
 #pragma once
 // Flags and reporting shared by `padepth train` and `padepth train-pose` (header-only, no Torch).
 #include <atomic>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <iostream>
@@ -130,6 +131,9 @@ inline int runTraining(const char* verb, const TrainOptions& o, const cli::ArgPa
               r.wall_s);
   std::printf("  best validation loss %.6g at step %lld -> %s\n", r.best_val_loss,
               static_cast<long long>(r.best_step), r.out_path.c_str());
+  if (std::isfinite(r.init_val_loss)) {
+    std::printf("  parent model (--init): validation loss %.6g before fine-tuning\n", r.init_val_loss);
+  }
   std::printf("  per step: %.3f s compute, %.3f s waiting for data (%.1f %% of training time); "
               "validation %.1f s; workers busy %.1f s\n",
               per_step, r.steps_this_run > 0 ? r.optimiser_wait_s / r.steps_this_run : 0.0,

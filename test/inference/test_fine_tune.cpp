@@ -1,0 +1,141 @@
+// Fine-tuning a shipped model with `train --init` (trainer.h): the parent's contract is carried over,
+// the training record names the parent without a machine path, a short run lowers the validation loss
+// of the parent on new data, and a parent whose contract does not fit is refused.
+#include <gtest/gtest.h>
+
+#include <stdlib.h>
+
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "pose_aware_depth/core/dataset_io.h"
+#include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/pose_presets.h"
+#include "pose_aware_depth/core/render.h"
+#include "pose_aware_depth/core/scene.h"
+#include "pose_aware_depth/inference/depth_predictor.h"
+#include "pose_aware_depth/inference/model_contract.h"
+#include "pose_aware_depth/inference/trainer.h"
+
+namespace pose_aware_depth {
+namespace {
+namespace fs = std::filesystem;
+
+const std::string kShipped = std::string(PADEPTH_SOURCE_DIR) + "/models/default_cpp_pda.pt";
+const std::string kShippedVanilla = std::string(PADEPTH_SOURCE_DIR) + "/models/default_vanilla.pt";
+
+/// 8 frames of the hand-held `scannet` preset (lower, more tilted cameras than the shipped models'
+/// interiornet training data) at the shipped models' 160x120, one scene; train = val: the test asks
+/// whether fine-tuning fits new data, not whether it generalises.
+class FineTuneTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    char templ[] = "/tmp/padepth_test_finetune_XXXXXX";
+    root_ = mkdtemp(templ);
+    data_ = root_ + "/data";
+    PosePreset preset = posePreset("scannet");
+    preset.frames_per_scene = 8;
+    const std::vector<PoseSample> pool = generatePosePool(preset, 8, 23, {}, 1);
+    const CameraIntrinsics K = CameraIntrinsics::centred(160, 120, 140.0);
+    createDatasetFolder(data_);
+    std::vector<FrameRecord> records;
+    std::vector<std::int64_t> ids;
+    std::map<int, Scene> scenes;
+    for (const PoseSample& row : pool) {
+      if (!scenes.count(row.scene_id)) scenes[row.scene_id] = makeScene(23, row.scene_id);
+      const RenderedFrame f = renderFrame(scenes[row.scene_id], K, row.worldFromCamera());
+      writeFrameImages(data_, row.id, f.rgb, f.depth);
+      records.push_back(makeFrameRecord(row.id, row.scene_id, K, row.worldFromCamera()));
+      ids.push_back(row.id);
+    }
+    writeFramesCsv(data_ + "/frames.csv", records);
+    writeMetaJson(data_ + "/meta.json", {{"dataset_id", "finetune-test"}});
+    fs::create_directories(data_ + "/splits");
+    writeFrameList(data_ + "/splits/train.txt", ids);
+    writeFrameList(data_ + "/splits/val.txt", ids);
+  }
+  static void TearDownTestSuite() {
+    std::error_code ec;
+    fs::remove_all(root_, ec);
+  }
+
+  static TrainOptions options(const std::string& init, TrainMode mode, const std::string& out) {
+    TrainOptions o;
+    o.task = TrainTask::kDepth;
+    o.mode = mode;
+    o.model.init_path = init;
+    o.epochs = 100;
+    o.max_steps = 6;
+    o.val_every = 3;
+    o.batch = 4;
+    o.lr = 1e-4;  // the README's fine-tuning rate (the default 1e-3 is for training from scratch)
+    o.flip_probability = 0.0;
+    o.threads = 1;
+    o.workers = 1;
+    o.seed = 3;
+    o.progress = false;
+    o.out = root_ + "/" + out;
+    return o;
+  }
+
+  static std::string root_, data_;
+};
+std::string FineTuneTest::root_, FineTuneTest::data_;
+
+TEST_F(FineTuneTest, ShortRunFromTheShippedModelLowersItsValidationLoss) {
+  ASSERT_TRUE(fs::exists(kShipped));
+  const TrainOptions o = options(kShipped, TrainMode::kCpp, "fine.pt");
+  const TrainReport r = trainFromFolder(o, data_, "splits/train.txt", "splits/val.txt");
+  ASSERT_TRUE(std::isfinite(r.init_val_loss));
+  std::printf("parent val loss %.4f, after %lld steps at lr 1e-4: best %.4f (step %lld)\n", r.init_val_loss,
+              static_cast<long long>(r.steps), r.best_val_loss, static_cast<long long>(r.best_step));
+  RecordProperty("parent_val_loss", std::to_string(r.init_val_loss));
+  RecordProperty("fine_tuned_val_loss", std::to_string(r.best_val_loss));
+  // Measured (see the printed line) a clear drop on these frames; require any drop beyond float noise.
+  EXPECT_LT(r.best_val_loss, r.init_val_loss - 1e-4);
+
+  // The fine-tuned model keeps the parent's contract and names the parent without a machine path.
+  const DepthPredictor parent_model(kShipped), child_model(o.out);
+  const ModelContract& parent = parent_model.contract();
+  const ModelContract& child = child_model.contract();
+  EXPECT_EQ(child.input_width, parent.input_width);
+  EXPECT_EQ(child.input_height, parent.input_height);
+  EXPECT_EQ(child.pose_encoding, parent.pose_encoding);
+  EXPECT_DOUBLE_EQ(child.ceiling_m, parent.ceiling_m);
+  EXPECT_DOUBLE_EQ(child.depth_min_m, parent.depth_min_m);
+  EXPECT_DOUBLE_EQ(child.depth_max_m, parent.depth_max_m);
+  const nlohmann::json init = child.document["training"]["init"];
+  EXPECT_EQ(init["source"], "file");
+  EXPECT_EQ(init["file"], "default_cpp_pda.pt");
+  EXPECT_EQ(init["weights_digest"].get<std::string>().size(), 16u);
+  EXPECT_FALSE(init.contains("path"));
+  EXPECT_EQ(init.dump().find(PADEPTH_SOURCE_DIR), std::string::npos);
+  EXPECT_NEAR(init["val_loss"].get<double>(), r.init_val_loss, 1e-12);
+  EXPECT_TRUE(init.contains("previous_training"));  // the parent's own record is kept
+}
+
+TEST_F(FineTuneTest, AParentWhoseContractDoesNotFitIsRefused) {
+  // RGB-only parent, CPP mode: the message names both encodings and the modes that fit.
+  try {
+    trainFromFolder(options(kShippedVanilla, TrainMode::kCpp, "bad.pt"), data_, "splits/train.txt",
+                    "splits/val.txt");
+    ADD_FAILURE() << "a vanilla parent was accepted for --mode cpp";
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("default_vanilla.pt"), std::string::npos) << m;
+    EXPECT_NE(m.find("'none'"), std::string::npos) << m;
+    EXPECT_NE(m.find("'cpp'"), std::string::npos) << m;
+  }
+  // A pose regressor is not a depth model.
+  EXPECT_THROW(trainFromFolder(options(std::string(PADEPTH_SOURCE_DIR) + "/models/pose_regressor.pt",
+                                       TrainMode::kCpp, "bad2.pt"),
+                               data_, "splits/train.txt", "splits/val.txt"),
+               InputError);
+  EXPECT_FALSE(fs::exists(root_ + "/bad.pt"));
+}
+
+}  // namespace
+}  // namespace pose_aware_depth
