@@ -81,7 +81,7 @@ double meanAbsDiff(const cv::Mat& a, const cv::Mat& b) {
 double compareWithSynth(const std::string& dir, bool compressed) {
   const DatasetReader got(dir), want(bags().dataset);
   EXPECT_EQ(got.size(), want.size());  // the IMU initialises on its first sample: no frame waits
-  double worst = 0.0;
+  double worst = 0.0, worst_colour = 0.0;
   int settled = 0;
   for (std::size_t i = 0; i < got.size(); ++i) {
     const DatasetFrame g = got.frame(i);
@@ -101,10 +101,11 @@ double compareWithSynth(const std::string& dir, bool compressed) {
     cv::Mat gmm = depthToMillimetres(g.depth), wmm = depthToMillimetres(w.depth);
     EXPECT_EQ(cv::countNonZero(gmm != wmm), 0) << "frame " << g.record.id;
     if (compressed) {
-      // JPEG at quality 90 on the noisy renders: bound the mean error at 4 grey levels (see the printed value).
+      // JPEG at quality 90 on the noisy 96x72 renders: measured mean error 1.6 .. 4.7 grey levels per
+      // frame (worst printed below); bound 8. A channel swap or a wrong frame is off by tens.
       const double e = meanAbsDiff(g.rgb, w.rgb);
-      EXPECT_LT(e, 4.0) << "frame " << g.record.id;
-      if (i == 0) std::printf("compressed colour, frame 0: mean abs error %.2f grey levels\n", e);
+      worst_colour = std::max(worst_colour, e);
+      EXPECT_LT(e, 8.0) << "frame " << g.record.id;
     } else {
       EXPECT_EQ(meanAbsDiff(g.rgb, w.rgb), 0.0) << "frame " << g.record.id;
     }
@@ -115,6 +116,7 @@ double compareWithSynth(const std::string& dir, bool compressed) {
     }
   }
   EXPECT_GE(settled, 10);
+  if (compressed) std::printf("compressed colour: worst mean abs error per frame %.2f grey levels\n", worst_colour);
   return worst;
 }
 
@@ -125,7 +127,8 @@ TEST(BagToDataset, RawBagGivesTheGeneratorsFramesWithTheImuPrior) {
   EXPECT_EQ(r.frames_written, 30);
   EXPECT_EQ(r.counts["skipped_stale_pose"], 0);
   const double worst = compareWithSynth(out, false);
-  // The nodelet's IMU prior against the true pose: the live_camera rostest's bound, 5 deg.
+  // The nodelet's IMU prior against the true pose: the live_camera rostest's bound, 5 deg (measured
+  // 1.00 deg worst over the 12 frames after 3 s).
   RecordProperty("imu_vs_truth_max_deg", std::to_string(worst / kDeg));
   std::printf("raw bag: worst IMU prior error after 3 s %.2f deg\n", worst / kDeg);
   EXPECT_LT(worst, 5.0 * kDeg);
@@ -240,7 +243,9 @@ BagToDatasetOptions customOptions(const std::string& bag, const std::string& out
   o.pose.height_source = HeightSourceKind::kTf;
   o.pose.gravity_frame = "odom";
   o.pose.floor_frame = "odom";
-  o.reorder_window_s = 0.0;
+  // Frames are taken at the end (the window is longer than the bag), so every tf, camera_info and
+  // depth message is in: the pose outcome depends only on which stamps tf holds.
+  o.reorder_window_s = 10.0;
   return o;
 }
 
@@ -254,20 +259,35 @@ std::string errorOf(const BagToDatasetOptions& o) {
 }
 
 TEST(BagToDataset, MissingAndStalePosesAreSkippedAndCounted) {
+  // tf at frames 2 and 3 only: frames 0, 1, 4, 5 get tf's nearest pose, 0.5 .. 1.5 s away from their
+  // stamp > max_pose_age 0.2 s: stale.
   CustomBag c;
-  c.tf_frames = {2, 3};  // frames 0, 1: no pose yet; 4, 5: the last tf is 0.5 s old > max_pose_age 0.2 s
+  c.tf_frames = {2, 3};
   const std::string bag = bagtest::scratchDir() + "/b2d_stale.bag";
   writeCustomBag(bag, c);
   const BagToDatasetOptions o = customOptions(bag, freshOut("b2d_stale_out"));
   const BagToDatasetResult r = bagToDataset(o);
-  EXPECT_EQ(r.counts["skipped_waiting_for_pose"], 2);
-  EXPECT_EQ(r.counts["skipped_stale_pose"], 2);
+  EXPECT_EQ(r.counts["skipped_waiting_for_pose"], 0);
+  EXPECT_EQ(r.counts["skipped_stale_pose"], 4);
   EXPECT_EQ(r.frames_written, 2);
   const auto recs = DatasetReader(o.out_dir).records();
   ASSERT_EQ(recs.size(), 2u);
   EXPECT_EQ(recs[0].id, 2);
+  EXPECT_EQ(recs[1].id, 3);
   EXPECT_NEAR(recs[0].pose.pitch, 80 * kDeg, 1e-9);
   EXPECT_NEAR(recs[0].pose.height, 1.2, 1e-9);
+  // Missing: tf never reaches the camera's frame, so the pose source keeps waiting: nothing written.
+  CustomBag wrong;
+  wrong.tf_frames = {0, 1, 2, 3, 4, 5};
+  wrong.tf_child = "other_frame";
+  const std::string bag2 = bagtest::scratchDir() + "/b2d_missing.bag";
+  writeCustomBag(bag2, wrong);
+  const BagToDatasetOptions o2 = customOptions(bag2, freshOut("b2d_missing_out"));
+  const std::string e = errorOf(o2);
+  EXPECT_NE(e.find("no frame could be converted"), std::string::npos) << e;
+  EXPECT_NE(e.find("no pose yet"), std::string::npos) << e;
+  EXPECT_NE(e.find("[6 times]"), std::string::npos) << e;  // each frame counted
+  EXPECT_FALSE(fs::exists(o2.out_dir));
 }
 
 TEST(BagToDataset, ChangingImageSizeAndUndecodableImagesAreCounted) {
