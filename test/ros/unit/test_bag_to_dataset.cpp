@@ -160,6 +160,30 @@ TEST(BagToDataset, CompressedBagGivesTheSameFrames) {
   EXPECT_EQ(readMetaJson(out + "/meta.json")["topics"]["image_type"], "sensor_msgs/CompressedImage");
 }
 
+TEST(BagEvalCompressed, CompressedColourAndDepthAreScoredLikeRaw) {
+  // bag-eval reads the same frames from the compressed bag as from the raw one.
+  auto run = [](const std::string& bag, bool compressed) {
+    BagEvalOptions o;
+    o.bag_path = bag;
+    o.model_paths = {bagtest::testModel("tiny_cpp.pt")};
+    o.pipeline.pose.source = PoseSourceKind::kTf;
+    o.pipeline.pose.height_source = HeightSourceKind::kTf;
+    o.temp_dir = bagtest::scratchDir();
+    if (compressed) {
+      o.topics.image = sequence_bag::kCompressedImageTopic;
+      o.topics.gt = sequence_bag::kCompressedDepthTopic;
+    }
+    return evaluateBag(o);
+  };
+  const BagEvalResult raw = run(bags().raw, false), comp = run(bags().compressed, true);
+  EXPECT_EQ(raw.frames_scored, 30);
+  EXPECT_EQ(comp.frames_scored, raw.frames_scored);
+  EXPECT_EQ(comp.report.counts["bad_images"], 0);
+  EXPECT_EQ(comp.report.counts["bad_ground_truth"], 0);
+  EXPECT_EQ(comp.report.counts["undecodable_messages"], 0);
+  EXPECT_EQ(comp.report.source["image_topic"], sequence_bag::kCompressedImageTopic);
+}
+
 TEST(BagToDataset, EveryAndMinimumMotionSelectFrames) {
   BagToDatasetOptions o = optionsFor(bags().raw, freshOut("b2d_every"));
   o.every = 4;
