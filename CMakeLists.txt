@@ -20,6 +20,25 @@ if(PADEPTH_WITH_ROS AND NOT PADEPTH_WITH_TORCH)
   message(FATAL_ERROR "PADEPTH_WITH_ROS=ON needs PADEPTH_WITH_TORCH=ON (the nodelet runs the predictor)")
 endif()
 
+# Sanitizers for every target of this build, tests included: -DPADEPTH_SANITIZE="address;undefined"
+# (scripts/run_tests.sh --sanitize, its own build folder) or "thread" (--sanitize=thread). Findings are
+# fatal (-fno-sanitize-recover), so a test that triggers one fails.
+set(PADEPTH_SANITIZE "" CACHE STRING "Sanitizers for every target, e.g. address;undefined or thread (empty: none)")
+# libFuzzer targets in fuzz/ (clang++ only; scripts/fuzz.sh builds them in their own folder).
+option(PADEPTH_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (needs clang++)" OFF)
+if(PADEPTH_SANITIZE)
+  string(REPLACE ";" "," PADEPTH_SANITIZE_FLAGS "${PADEPTH_SANITIZE}")
+  add_compile_options(-fsanitize=${PADEPTH_SANITIZE_FLAGS} -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${PADEPTH_SANITIZE_FLAGS})
+endif()
+if(PADEPTH_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "PADEPTH_BUILD_FUZZERS needs clang++ (-DCMAKE_CXX_COMPILER=clang++): libFuzzer is clang's")
+  endif()
+  # Coverage feedback from the libraries' readers, not only from the fuzz targets' own files.
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+
 set(PADEPTH_CATKIN_COMPONENTS)
 if(PADEPTH_WITH_ROS)
   set(PADEPTH_CATKIN_COMPONENTS roscpp nodelet pluginlib image_transport cv_bridge sensor_msgs std_msgs
@@ -215,6 +234,44 @@ if(CATKIN_ENABLE_TESTING)
       else()
         add_rostest(test/ros/${name}.test ARGS test_models:=${PADEPTH_ROS_TEST_MODELS})
       endif()
+    endforeach()
+  endif()
+endif()
+
+# ThreadSanitizer (PADEPTH_SANITIZE=thread, scripts/run_tests.sh --sanitize=thread): the worker hand-off
+# tests, Torch-free (Debian's LibTorch and its OpenMP are not instrumented: TSan would report their
+# internals). test/threads/ holds the worker-shaped tests with a stand-in predictor.
+if(CATKIN_ENABLE_TESTING AND PADEPTH_SANITIZE MATCHES "thread")
+  file(GLOB PADEPTH_THREAD_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/threads/*.cpp)
+  catkin_add_gtest(test_threads ${PADEPTH_THREAD_TESTS} test/ros/unit/test_latest_slot.cpp)
+  target_include_directories(test_threads PRIVATE ${PROJECT_SOURCE_DIR}/include)
+  target_link_libraries(test_threads Threads::Threads)
+endif()
+
+# libFuzzer targets: one per reader (fuzz/fuzz_<reader>.cpp), seed corpora in fuzz/corpus/<reader>/.
+# They link the core and compile the few Torch-free readers of the upper layers (contract, YAML,
+# message conversions) themselves, so a fuzz build compiles no Torch translation unit.
+if(PADEPTH_BUILD_FUZZERS)
+  file(GLOB PADEPTH_FUZZERS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/fuzz/fuzz_*.cpp)
+  add_custom_target(padepth_fuzzers)
+  foreach(src ${PADEPTH_FUZZERS})
+    get_filename_component(name ${src} NAME_WE)
+    add_executable(${name} EXCLUDE_FROM_ALL ${src})
+    target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+    target_link_libraries(${name} pose_aware_depth_core)
+    set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/fuzz)
+    add_dependencies(padepth_fuzzers ${name})
+  endforeach()
+  if(PADEPTH_WITH_TORCH)
+    target_sources(fuzz_model_contract PRIVATE src/inference/model_contract.cpp)
+    target_link_libraries(fuzz_model_contract nlohmann_json::nlohmann_json)
+  endif()
+  if(PADEPTH_WITH_ROS)
+    foreach(name fuzz_yaml_config fuzz_ros_messages fuzz_bag_stream)
+      target_sources(${name} PRIVATE src/ros/conversions.cpp src/ros/yaml_config.cpp src/ros/pipeline_names.cpp)
+      target_include_directories(${name} PRIVATE ${catkin_INCLUDE_DIRS})
+      target_link_libraries(${name} ${catkin_LIBRARIES})
+      add_dependencies(${name} ${PROJECT_NAME}_generate_messages_cpp)
     endforeach()
   endif()
 endif()

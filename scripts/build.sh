@@ -5,6 +5,7 @@
 # use catkin_make / catkin build instead: they build the same targets. Extra arguments go to cmake on
 # the first configure (e.g. -DPADEPTH_WITH_ROS=OFF -DPADEPTH_WITH_TORCH=OFF: core only).
 # ccache, when installed, is used as the compiler launcher (PADEPTH_CCACHE=0: off).
+# PADEPTH_BUILD_TARGETS="a b": build only these targets (and what they need) instead of all.
 set -euo pipefail
 # shellcheck source=scripts/build_paths.sh
 source "$(dirname "${BASH_SOURCE[0]}")/build_paths.sh"
@@ -27,5 +28,8 @@ if [ ! -f "$BUILD_DIR/CMakeCache.txt" ]; then
     exit 1
   fi
 fi
-cmake --build "$BUILD_DIR" -j "$JOBS"
+targets=()
+# shellcheck disable=SC2206
+if [ -n "${PADEPTH_BUILD_TARGETS:-}" ]; then targets=(--target ${PADEPTH_BUILD_TARGETS}); fi
+cmake --build "$BUILD_DIR" -j "$JOBS" "${targets[@]}"
 echo "build.sh: built in $BUILD_DIR; devel space $DEVEL_DIR; padepth is $PADEPTH_BIN"

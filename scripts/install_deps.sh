@@ -16,6 +16,7 @@ PKGS=(
   python3-rosbag python3-rospy python3-tf2-msgs python3-nodelet rosbash python3-numpy python3-torch
   libdepth-image-proc-dev
   python3-sensor-msgs python3-diagnostic-msgs
+  clang libfuzzer-14-dev
 )
 if [ "${PADEPTH_SKIP_APT:-0}" = "1" ]; then
   echo "install_deps: PADEPTH_SKIP_APT=1, not installing"; exit 0

@@ -3,7 +3,34 @@
 # runs every test (gtest and rostest) and exits non-zero when any test fails or none ran.
 # `catkin_make run_tests` style targets exit 0 on failures, so the verdict comes from
 # catkin_test_results over the XML results (TOOLCHAIN.md pitfall 10).
+#
+#   --sanitize            AddressSanitizer + UndefinedBehaviorSanitizer build in build_sanitize/ (devel
+#                         space inside it); runs the gtest suites test_core and test_ros_unit (and the
+#                         padepth runs they make) with every finding fatal.
+#   --with-torch-tests    with --sanitize: also test_inference (slow: each Torch file ~10 s, 1 GB to build).
+#   --sanitize=thread     ThreadSanitizer build in build_tsan/ (core only, no Torch: Debian's LibTorch and
+#                         its OpenMP are not instrumented); runs test_threads (the worker hand-off tests).
+# Suppressions (third-party code only, each with its reason) are in test/sanitizers/.
 set -uo pipefail
+mode=all
+with_torch=0
+for arg in "$@"; do
+  case "$arg" in
+    --sanitize|--sanitize=address) mode=asan ;;
+    --sanitize=thread) mode=tsan ;;
+    --with-torch-tests) with_torch=1 ;;
+    -h|--help) sed -n '2,14p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    *) echo "run_tests: unknown argument '$arg' (see --help)" >&2; exit 2 ;;
+  esac
+done
+if [ "$with_torch" = 1 ] && [ "$mode" != asan ]; then
+  echo "run_tests: --with-torch-tests goes with --sanitize" >&2; exit 2
+fi
+PADEPTH_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+case "$mode" in
+  asan) BUILD_DIR="${PADEPTH_SANITIZE_BUILD_DIR:-$PADEPTH_ROOT/build_sanitize}" ;;
+  tsan) BUILD_DIR="${PADEPTH_TSAN_BUILD_DIR:-$PADEPTH_ROOT/build_tsan}" ;;
+esac
 # shellcheck source=scripts/build_paths.sh
 source "$(dirname "${BASH_SOURCE[0]}")/build_paths.sh"
 ROOT="$PADEPTH_ROOT"
@@ -14,6 +41,51 @@ export OMP_WAIT_POLICY="${OMP_WAIT_POLICY:-PASSIVE}"
 export ROS_HOSTNAME=localhost ROS_MASTER_URI="${ROS_MASTER_URI:-http://localhost:11311}"
 
 "$ROOT/scripts/install_deps.sh" || { echo "run_tests: dependency install failed" >&2; exit 1; }
+
+# Sanitizer runs: build the named gtest suites in their own folder, run them one by one. A finding
+# exits with status 86, which no test expects from padepth, so a report inside a padepth run that a
+# test makes fails that test too.
+run_sanitized() {
+  local flags="$1"; shift
+  local suites=("$@")
+  local t0 t1 t2 failed=0
+  t0=$(date +%s)
+  if ! PADEPTH_BUILD_TARGETS="${suites[*]}" "$ROOT/scripts/build.sh" -DPADEPTH_SANITIZE="$flags" \
+      -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPADEPTH_BUILD_BENCHMARKS=OFF "${EXTRA_CMAKE_ARGS[@]}"; then
+    echo "run_tests: sanitizer build failed" >&2; return 1
+  fi
+  t1=$(date +%s)
+  # shellcheck disable=SC1091
+  set +u; source "$DEVEL_DIR/setup.bash"; set -u
+  rm -rf "$BUILD_DIR/test_results"; mkdir -p "$BUILD_DIR/test_results"
+  local sup="$ROOT/test/sanitizers"
+  export ASAN_OPTIONS="exitcode=86:halt_on_error=1:detect_leaks=1:strict_string_checks=1:check_initialization_order=1:suppressions=$sup/asan.supp"
+  export LSAN_OPTIONS="suppressions=$sup/lsan.supp:print_suppressions=0"
+  export UBSAN_OPTIONS="exitcode=86:halt_on_error=1:print_stacktrace=1:suppressions=$sup/ubsan.supp"
+  export TSAN_OPTIONS="exitcode=86:halt_on_error=1:second_deadlock_stack=1:suppressions=$sup/tsan.supp"
+  for s in "${suites[@]}"; do
+    echo "run_tests: $s ($flags)"
+    if ! "$DEVEL_DIR/lib/pose_aware_depth/$s" --gtest_output="xml:$BUILD_DIR/test_results/$s.xml"; then
+      echo "run_tests: $s FAILED under $flags" >&2; failed=1
+    fi
+  done
+  t2=$(date +%s)
+  echo "run_tests: $flags: build $((t1 - t0)) s, tests $((t2 - t1)) s, total $((t2 - t0)) s"
+  /usr/bin/python3 "$ROOT/scripts/count_test_results.py" "$BUILD_DIR/test_results" || failed=1
+  return "$failed"
+}
+
+EXTRA_CMAKE_ARGS=()
+case "$mode" in
+  asan)
+    suites=(test_core test_ros_unit)
+    [ "$with_torch" = 1 ] && suites+=(test_inference)
+    run_sanitized "address;undefined" "${suites[@]}"; exit $? ;;
+  tsan)
+    EXTRA_CMAKE_ARGS=(-DPADEPTH_WITH_TORCH=OFF -DPADEPTH_WITH_ROS=OFF)
+    run_sanitized "thread" test_threads; exit $? ;;
+esac
+
 "$ROOT/scripts/build.sh" || { echo "run_tests: build failed" >&2; exit 1; }
 
 # shellcheck disable=SC1091

@@ -10,6 +10,7 @@
 #include <Eigen/LU>
 
 #include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/printable.h"
 
 namespace pose_aware_depth {
 
@@ -235,7 +236,7 @@ CppVariant parseCppVariant(const std::string& name) {
   if (name == "atan") return CppVariant::kAtan;
   if (name == "clip") return CppVariant::kClip;
   if (name == "naive") return CppVariant::kNaive;
-  throw InputError("CPP variant '" + name + "' is unknown: use atan (the paper's CPP), clip or naive");
+  throw InputError("CPP variant '" + printable(name) + "' is unknown: use atan (the paper's CPP), clip or naive");
 }
 
 int cppVariantChannels(CppVariant variant) { return variant == CppVariant::kNaive ? 3 : 1; }

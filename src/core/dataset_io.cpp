@@ -16,6 +16,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/printable.h"
 #include "pose_aware_depth/core/rgbd_sample.h"
 
 namespace pose_aware_depth {
@@ -258,14 +259,14 @@ std::vector<FrameRecord> readFramesCsv(const std::string& path) {
     std::int64_t iv = 0;
     auto integer = [&](std::size_t i, std::int64_t lo, std::int64_t hi) {
       if (!parseInt64(v[i], &iv) || iv < lo || iv > hi)
-        failAt(path, line_no, "column " + cols[i] + " = '" + v[i] + "' is not an integer in [" +
+        failAt(path, line_no, "column " + cols[i] + " = '" + printable(v[i]) + "' is not an integer in [" +
                                   std::to_string(lo) + ", " + std::to_string(hi) + "]");
       return iv;
     };
     auto number = [&](std::size_t i) {
       double x = 0.0;
       if (!parseDouble(v[i], &x))
-        failAt(path, line_no, "column " + cols[i] + " = '" + v[i] + "' is not a finite number");
+        failAt(path, line_no, "column " + cols[i] + " = '" + printable(v[i]) + "' is not a finite number");
       return x;
     };
     r.id = integer(0, 0, INT64_MAX);
@@ -283,9 +284,9 @@ std::vector<FrameRecord> readFramesCsv(const std::string& path) {
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 4; ++j) T(i, j) = number(11 + 4 * i + j);
     if (r.pose.pitch < 0.0 || r.pose.pitch > M_PI + 1e-9)
-      failAt(path, line_no, "pitch_rad " + v[2] + " is outside [0, pi]");
+      failAt(path, line_no, "pitch_rad " + printable(v[2]) + " is outside [0, pi]");
     if (std::abs(r.pose.roll) > M_PI + 1e-9)
-      failAt(path, line_no, "roll_rad " + v[3] + " is outside [-pi, pi]");
+      failAt(path, line_no, "roll_rad " + printable(v[3]) + " is outside [-pi, pi]");
     const std::string problem = r.intrinsics.problem();
     if (!problem.empty()) failAt(path, line_no, "intrinsics: " + problem);
     const Eigen::Matrix3d R = T.topLeftCorner<3, 3>();
@@ -411,14 +412,32 @@ std::vector<std::int64_t> readFrameList(const std::string& path) {
     const std::string t = trim(line);
     if (t.empty() || t[0] == '#') continue;
     std::int64_t id = 0;
-    if (!parseInt64(t, &id) || id < 0) failAt(path, line_no, "'" + t + "' is not a frame id (integer >= 0)");
+    if (!parseInt64(t, &id) || id < 0) failAt(path, line_no, "'" + printable(t) + "' is not a frame id (integer >= 0)");
     const auto it = seen.find(id);
     if (it != seen.end())
-      failAt(path, line_no, "duplicate frame id " + t + " (first on line " + std::to_string(it->second) + ")");
+      failAt(path, line_no, "duplicate frame id " + printable(t) + " (first on line " + std::to_string(it->second) + ")");
     seen[id] = line_no;
     ids.push_back(id);
   }
   return ids;
+}
+
+std::string resolveFrameListPath(const std::string& dir, const std::string& list, const std::string& what,
+                                 const std::string& example) {
+  const std::string fix = "give a frame list, one frame id per line, e.g. " +
+                          (fs::path(dir) / "splits" / (example + ".txt")).string();
+  if (list.empty()) throw InputError(what + ": no frame list given; " + fix);
+  std::error_code ec;
+  if (fs::is_regular_file(list, ec)) return list;
+  if (fs::is_directory(list, ec)) throw InputError(what + " '" + printable(list) + "' is a folder, not a file; " + fix);
+  const std::string inside = (fs::path(dir) / list).string();
+  if (fs::path(list).is_relative()) {
+    if (fs::is_regular_file(inside, ec)) return inside;
+    if (fs::is_directory(inside, ec)) {
+      throw InputError(what + " '" + printable(inside) + "' is a folder, not a file; " + fix);
+    }
+  }
+  throw InputError(what + " '" + printable(list) + "' does not exist (also looked for '" + printable(inside) + "'); " + fix);
 }
 
 std::vector<std::int64_t> frameIdsInScenes(const std::vector<FrameRecord>& records, const std::vector<int>& scenes) {

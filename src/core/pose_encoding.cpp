@@ -1,6 +1,7 @@
 #include "pose_aware_depth/core/pose_encoding.h"
 
 #include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/printable.h"
 
 namespace pose_aware_depth {
 
@@ -20,7 +21,7 @@ PoseEncoding parsePoseEncoding(const std::string& name) {
                          PoseEncoding::kNaive, PoseEncoding::kBlind}) {
     if (name == poseEncodingName(e)) return e;
   }
-  throw InputError("pose encoding '" + name + "' is not one of none, cpp, clip, naive, blind");
+  throw InputError("pose encoding '" + printable(name) + "' is not one of none, cpp, clip, naive, blind");
 }
 
 int channelsForEncoding(PoseEncoding e) { return static_cast<int>(channelLayout(e).size()); }

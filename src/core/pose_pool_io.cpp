@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/printable.h"
 
 namespace pose_aware_depth {
 namespace {
@@ -197,7 +198,7 @@ PosePool readPosePoolCsv(const std::string& path) {
       std::string joined;
       for (size_t i = 0; i < h.size(); ++i) joined += (i ? "," : "") + h[i];
       if (joined != kHeader) {
-        fail(path, line_no, std::string("expected the header row '") + kHeader + "', got '" + line + "'");
+        fail(path, line_no, std::string("expected the header row '") + kHeader + "', got '" + printable(line) + "'");
       }
       have_header = true;
       continue;
@@ -209,22 +210,22 @@ PosePool readPosePoolCsv(const std::string& path) {
     }
     PoseSample r;
     long long id = 0, scene = 0;
-    if (!parseInt64(c[0], &id)) fail(path, line_no, "id '" + c[0] + "' is not an integer");
+    if (!parseInt64(c[0], &id)) fail(path, line_no, "id '" + printable(c[0]) + "' is not an integer");
     if (!parseInt64(c[1], &scene) || scene < 0 || scene > 2147483647LL) {
-      fail(path, line_no, "scene_id '" + c[1] + "' is not an integer in [0, 2147483647]");
+      fail(path, line_no, "scene_id '" + printable(c[1]) + "' is not an integer in [0, 2147483647]");
     }
     static const char* names[6] = {"x", "y", "z", "yaw_rad", "pitch_rad", "roll_rad"};
     double v[6];
     for (int k = 0; k < 6; ++k) {
       if (!parseFinite(c[2 + k], &v[k])) {
-        fail(path, line_no, std::string(names[k]) + " '" + c[2 + k] + "' is not a finite number");
+        fail(path, line_no, std::string(names[k]) + " '" + printable(c[2 + k]) + "' is not a finite number");
       }
     }
-    if (v[4] < 0.0 || v[4] > M_PI) fail(path, line_no, "pitch_rad " + c[6] + " is outside [0, pi]");
-    if (v[5] < -M_PI || v[5] > M_PI) fail(path, line_no, "roll_rad " + c[7] + " is outside [-pi, pi]");
+    if (v[4] < 0.0 || v[4] > M_PI) fail(path, line_no, "pitch_rad " + printable(c[6]) + " is outside [0, pi]");
+    if (v[5] < -M_PI || v[5] > M_PI) fail(path, line_no, "roll_rad " + printable(c[7]) + " is outside [-pi, pi]");
     const auto seen = id_line.find(id);
     if (seen != id_line.end()) {
-      fail(path, line_no, "duplicate id " + c[0] + " (first on line " + std::to_string(seen->second) + ")");
+      fail(path, line_no, "duplicate id " + printable(c[0]) + " (first on line " + std::to_string(seen->second) + ")");
     }
     id_line[id] = line_no;
     r.id = id;
@@ -270,7 +271,7 @@ bool posePoolSceneSeed(const PosePoolMeta& meta, std::uint64_t* scene_seed, cons
   if (!meta.has("scene_seed")) return false;
   const std::string v = meta.get("scene_seed");
   if (!parseUint64(v, scene_seed)) {
-    throw InputError(source + ": metadata scene_seed '" + v + "' is not an unsigned 64-bit integer");
+    throw InputError(source + ": metadata scene_seed '" + printable(v) + "' is not an unsigned 64-bit integer");
   }
   return true;
 }
@@ -281,7 +282,7 @@ SceneParams posePoolSceneParams(const PosePoolMeta& meta, const SceneParams& def
   for (const SceneField& f : sceneFields()) {
     if (!meta.has(f.key)) continue;
     const std::string v = meta.get(f.key);
-    const std::string bad = source + ": metadata " + f.key + " '" + v + "' is not ";
+    const std::string bad = source + ": metadata " + f.key + " '" + printable(v) + "' is not ";
     if (f.real) {
       double d;
       if (!parseFinite(v, &d)) throw InputError(bad + "a finite number");

@@ -44,11 +44,10 @@ DepthPredictor::DepthPredictor(const std::string& model_path, double ceiling_m) 
   try {
     y = impl_->module.forward({torch::zeros({1, c.input_channels, c.input_height, c.input_width})}).toTensor();
   } catch (const std::exception& e) {
-    std::string why = e.what();
-    why = why.substr(0, why.find('\n'));
     throw ModelLoadError("model '" + model_path + "': forward on a 1x" + std::to_string(c.input_channels) +
                          "x" + std::to_string(c.input_height) + "x" + std::to_string(c.input_width) +
-                         " input failed (" + why + "); the contract's input size or channels are wrong");
+                         " input of zeros failed (" + torchErrorSummary(e) +
+                         "); the contract's input size or channels are wrong, or the model's code raised");
   }
   if (y.dim() != 4 || y.size(0) != 1 || y.size(1) != 1 || y.size(2) != c.input_height ||
       y.size(3) != c.input_width) {
@@ -60,8 +59,13 @@ DepthPredictor::DepthPredictor(const std::string& model_path, double ceiling_m) 
   }
   // TorchScript's profiling executor runs the graph unoptimised, then profiles, then optimises:
   // the first forwards are 5-15x slower than the steady state. Pay them here, not on a live frame.
-  for (int i = 1; i < kWarmupForwards; ++i) {
-    impl_->module.forward({torch::zeros({1, c.input_channels, c.input_height, c.input_width})});
+  try {
+    for (int i = 1; i < kWarmupForwards; ++i) {
+      impl_->module.forward({torch::zeros({1, c.input_channels, c.input_height, c.input_width})});
+    }
+  } catch (const std::exception& e) {
+    throw ModelLoadError("model '" + model_path + "': a warm-up forward on zeros failed after the first one "
+                         "worked (" + torchErrorSummary(e) + "); the model's code is not deterministic");
   }
   ModelInputSpec spec = c.inputSpec();
   if (std::isfinite(ceiling_m) && ceiling_m > 0.0) spec.ceiling_m = ceiling_m;
@@ -82,7 +86,15 @@ void DepthPredictor::forwardNormalised(const float* input, int count, float* out
   torch::Tensor x = torch::from_blob(const_cast<float*>(input),
                                      {count, c.input_channels, c.input_height, c.input_width},
                                      torch::kFloat32);
-  torch::Tensor y = impl_->module.forward({x}).toTensor().contiguous();
+  torch::Tensor y;
+  try {
+    y = impl_->module.forward({x}).toTensor();
+  } catch (const std::exception& e) {
+    throw ModelRunError("model '" + impl_->path + "': forward failed (" + torchErrorSummary(e) +
+                        "); the model's code raised on this input");
+  }
+  // Checked on every call: a shape that differs from load time would make the copy below overrun.
+  y = checkedOutput(y, {count, 1, c.input_height, c.input_width}, impl_->path);
   std::memcpy(output, y.data_ptr<float>(), sizeof(float) * static_cast<size_t>(count) * c.input_height *
                                                c.input_width);
 }

@@ -14,6 +14,7 @@
 namespace pose_aware_depth {
 
 struct PoseRegressor::Impl {
+  std::string path;
   ModelContract contract;
   torch::jit::Module module;
   std::unique_ptr<ModelInputBuilder> builder;
@@ -21,6 +22,7 @@ struct PoseRegressor::Impl {
 };
 
 PoseRegressor::PoseRegressor(const std::string& model_path) : impl_(new Impl) {
+  impl_->path = model_path;
   impl_->module = loadModelWithContract(model_path, &impl_->contract);
   const ModelContract& c = impl_->contract;
   if (c.kind != ModelKind::kPose) {
@@ -33,8 +35,7 @@ PoseRegressor::PoseRegressor(const std::string& model_path) : impl_(new Impl) {
   try {
     y = impl_->module.forward({torch::zeros({1, 3, c.input_height, c.input_width})}).toTensor();
   } catch (const std::exception& e) {
-    std::string why = e.what();
-    throw ModelLoadError("model '" + model_path + "': forward on zeros failed (" + why.substr(0, why.find('\n')) + ")");
+    throw ModelLoadError("model '" + model_path + "': forward on zeros failed (" + torchErrorSummary(e) + ")");
   }
   if (y.dim() != 2 || y.size(0) != 1 || y.size(1) != 3) {
     std::ostringstream s;
@@ -58,7 +59,14 @@ void PoseRegressor::forward(const float* input, int count, float* output) {
   torch::NoGradGuard no_grad;
   torch::Tensor x = torch::from_blob(const_cast<float*>(input), {count, 3, c.input_height, c.input_width},
                                      torch::kFloat32);
-  torch::Tensor y = impl_->module.forward({x}).toTensor().contiguous();
+  torch::Tensor y;
+  try {
+    y = impl_->module.forward({x}).toTensor();
+  } catch (const std::exception& e) {
+    throw ModelRunError("pose model '" + impl_->path + "': forward failed (" + torchErrorSummary(e) +
+                        "); the model's code raised on this input");
+  }
+  y = checkedOutput(y, {count, 3}, impl_->path);
   std::memcpy(output, y.data_ptr<float>(), sizeof(float) * 3 * static_cast<size_t>(count));
 }
 

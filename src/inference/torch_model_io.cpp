@@ -1,11 +1,42 @@
 #include "torch_model_io.h"
 
 #include <fstream>
+#include <sstream>
+#include <vector>
 #include <sys/stat.h>
 
+#include "pose_aware_depth/core/printable.h"
 #include "pose_aware_depth/inference/depth_predictor.h"
 
 namespace pose_aware_depth {
+
+std::string torchErrorSummary(const std::exception& e) {
+  const std::string what = e.what();
+  std::vector<std::string> lines;
+  std::size_t b = 0;
+  while (b <= what.size()) {
+    std::size_t n = what.find('\n', b);
+    if (n == std::string::npos) n = what.size();
+    std::string line = what.substr(b, n - b);
+    const std::size_t first = line.find_first_not_of(" \t\r");
+    if (first != std::string::npos) lines.push_back(line.substr(first));
+    b = n + 1;
+  }
+  if (lines.empty()) return "no message";
+  const bool traceback = what.find("Traceback of TorchScript") != std::string::npos;
+  return printable(traceback ? lines.back() : lines.front(), 300);
+}
+
+torch::Tensor checkedOutput(const torch::Tensor& y, const std::vector<int64_t>& shape, const std::string& path) {
+  if (y.scalar_type() != torch::kFloat32 || y.sizes() != c10::IntArrayRef(shape)) {
+    std::ostringstream s;
+    s << "model '" << path << "': forward returned a " << c10::toString(y.scalar_type()) << " tensor of shape "
+      << y.sizes() << ", expected float32 of shape " << c10::IntArrayRef(shape)
+      << " (the model's output changed since it was loaded: its code is data-dependent or broken)";
+    throw ModelRunError(s.str());
+  }
+  return y.contiguous();
+}
 
 torch::jit::Module loadModelWithContract(const std::string& path, ModelContract* contract) {
   struct stat st;

@@ -16,4 +16,14 @@ torch::jit::Module loadModelWithContract(const std::string& path, ModelContract*
 void saveModelWithContract(torch::jit::Module& module, const ModelContract& contract,
                            const std::string& path);
 
+/// The useful line of a LibTorch / TorchScript error: for a TorchScript traceback ("The following
+/// operation failed in the TorchScript interpreter. Traceback ... RuntimeError: boom") its last line,
+/// which holds the exception the model's code raised; else the first line. Escaped (printable()).
+std::string torchErrorSummary(const std::exception& e);
+
+/// Checks a forward's output against the shape the caller expects (count values of float32) and
+/// returns it contiguous; ModelRunError naming `path` otherwise. A model's output is data-dependent
+/// code, so this is checked on every call, not only at load time.
+torch::Tensor checkedOutput(const torch::Tensor& y, const std::vector<int64_t>& shape, const std::string& path);
+
 }  // namespace pose_aware_depth

@@ -136,13 +136,7 @@ namespace {
 namespace fs = std::filesystem;
 
 std::string resolveList(const std::string& dir, const std::string& list, const char* which) {
-  if (list.empty()) throw InputError(std::string("no ") + which + " frame list given");
-  std::error_code ec;
-  if (fs::is_regular_file(list, ec)) return list;
-  const std::string inside = (fs::path(dir) / list).string();
-  if (fs::path(list).is_relative() && fs::is_regular_file(inside, ec)) return inside;
-  throw InputError(std::string(which) + " frame list '" + list + "' does not exist (also looked for '" +
-                   inside + "'); write one frame id per line, e.g. " + dir + "/splits/" + which + ".txt");
+  return resolveFrameListPath(dir, list, std::string(which) + " frame list", which);
 }
 
 std::set<int> scenesOf(const DatasetReader& reader, const std::vector<std::int64_t>& ids) {

@@ -1,6 +1,7 @@
 #include "pose_aware_depth/ros/bag_eval.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cctype>
 #include <chrono>
 #include <cmath>
@@ -14,6 +15,7 @@
 
 #include <unistd.h>
 
+#include <boost/make_shared.hpp>
 #include <ros/serialization.h>
 #include <rosbag/bag.h>
 #include <rosbag/exceptions.h>
@@ -27,6 +29,8 @@
 #include "pose_aware_depth/core/camera_pose.h"
 #include "pose_aware_depth/core/dataset_io.h"
 #include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/input_limits.h"
+#include "pose_aware_depth/core/printable.h"
 #include "pose_aware_depth/inference/depth_predictor.h"
 #include "pose_aware_depth/inference/model_contract.h"
 #include "pose_aware_depth/ros/conversions.h"
@@ -132,11 +136,68 @@ struct TopicInfo {
   std::uint32_t messages = 0;
 };
 
+/// Largest message read from a bag: a 64 Mpx (input_limits.h) float image is 256 MiB.
+constexpr std::uint32_t kMaxMessageBytes = 512u << 20;
+
+/// m.instantiate<M>() with every length in the message checked against its size first
+/// (ros_conv::decodeMessage): a corrupt length in a bag costs one message, never gigabytes. Null for
+/// another type (as instantiate) or, with *why set, for a message that does not decode.
+template <class M>
+boost::shared_ptr<const M> decodeInstance(const rosbag::MessageInstance& m, ros_conv::WireType type, std::string* why) {
+  why->clear();
+  if (!m.isType<M>()) return nullptr;
+  const std::uint32_t size = m.size();
+  if (size > kMaxMessageBytes) {
+    *why = "message of " + std::to_string(size) + " bytes is larger than the " + std::to_string(kMaxMessageBytes) +
+           "-byte limit";
+    return nullptr;
+  }
+  std::vector<std::uint8_t> bytes(size);
+  ros::serialization::OStream os(bytes.data(), size);
+  m.write(os);
+  auto msg = boost::make_shared<M>();
+  if (!ros_conv::decodeMessage(type, bytes.data(), bytes.size(), msg.get(), why)) return nullptr;
+  return msg;
+}
+
 // ---- opening the bag ---------------------------------------------------------------------------------
 
+/// A temporary folder removed with everything in it when this goes out of scope: on every exit path
+/// of evaluateBag, an exception (a bad topic, a model error) included.
+class ScopedFolder {
+ public:
+  ScopedFolder() = default;
+  ScopedFolder(const ScopedFolder&) = delete;
+  ScopedFolder& operator=(const ScopedFolder&) = delete;
+  ~ScopedFolder() { remove(); }
+  void set(const fs::path& p) { path_ = p; }
+  void remove() {
+    if (path_.empty()) return;
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+    path_.clear();
+  }
+
+ private:
+  fs::path path_;
+};
+
+// The first bytes of a small text file, escaped for a message ("" when unreadable).
+std::string fileHead(const fs::path& path, std::size_t max_bytes) {
+  std::ifstream f(path, std::ios::binary);
+  std::string text(max_bytes + 1, '\0');
+  f.read(&text[0], static_cast<std::streamsize>(text.size()));
+  text.resize(static_cast<std::size_t>(std::max<std::streamsize>(f.gcount(), 0)));
+  while (!text.empty() && (text.back() == '\n' || text.back() == '\r' || text.back() == ' ')) text.pop_back();
+  return printable(text, max_bytes);
+}
+
 // Opens `path`; a bag whose index is missing or unreadable (recording killed, file cut short) is
-// reindexed into a copy in temp_dir with `rosbag reindex` when allowed. Returns the path read.
-std::string openBag(const BagEvalOptions& o, rosbag::Bag* bag, WarningLog* warnings, json* source) {
+// reindexed into a copy in a folder under temp_dir with `rosbag reindex` when allowed; *reindex_dir
+// owns that folder (removed when the caller is done, whatever happens). *damage says what is wrong
+// with the bag ("" for a sound bag). Returns the path read.
+std::string openBag(const BagEvalOptions& o, rosbag::Bag* bag, WarningLog* warnings, json* source,
+                    ScopedFolder* reindex_dir, std::string* damage) {
   const std::string& path = o.bag_path;
   std::error_code ec;
   if (!fs::exists(path, ec)) {
@@ -154,15 +215,19 @@ std::string openBag(const BagEvalOptions& o, rosbag::Bag* bag, WarningLog* warni
   } catch (const rosbag::BagUnindexedException& e) {
     reason = "it has no index (recording stopped without closing the bag?)";
   } catch (const rosbag::BagException& e) {
-    reason = std::string("its index cannot be read (") + e.what() + "; truncated or corrupt file?)";
+    reason = std::string("its index cannot be read (") + printable(e.what(), 200) + "; truncated or corrupt file?)";
   }
   if (!o.reindex_truncated) {
     throw InputError("bag '" + path + "' cannot be opened: " + reason + ". Run `rosbag reindex " + path +
                      "` (or leave out --no-reindex) and try again");
   }
+  // The folder name is unique per process and call (a second evaluateBag in the same process, e.g.
+  // in a test, must not share or remove the first one's).
+  static std::atomic<unsigned> calls{0};
   const fs::path dir = fs::path(o.temp_dir.empty() ? fs::temp_directory_path(ec).string() : o.temp_dir) /
-                       ("padepth_reindex_" + std::to_string(::getpid()));
+                       ("padepth_reindex_" + std::to_string(::getpid()) + "_" + std::to_string(calls++));
   fs::create_directories(dir, ec);
+  reindex_dir->set(dir);
   const std::string cmd = "PATH=/usr/bin:$PATH rosbag reindex --quiet --output-dir=" + shellQuote(dir.string()) + " " +
                           shellQuote(path) + " > " + shellQuote((dir / "reindex.log").string()) + " 2>&1";
   const int rc = std::system(cmd.c_str());
@@ -175,14 +240,20 @@ std::string openBag(const BagEvalOptions& o, rosbag::Bag* bag, WarningLog* warni
     if (!fs::exists(copy, ec)) throw rosbag::BagException("rosbag reindex wrote no copy (exit status " + std::to_string(rc) + ")");
     bag->open(copy, rosbag::bagmode::Read);
   } catch (const rosbag::BagException& e) {
-    throw InputError("bag '" + path + "' cannot be opened: " + reason + "; reindexing a copy in " + dir.string() +
-                     " failed too (" + e.what() + ", see " + (dir / "reindex.log").string() +
+    // The folder is removed on the way out, so the log goes into the message.
+    const std::string log = fileHead(dir / "reindex.log", 400);
+    throw InputError("bag '" + path + "' is damaged and cannot be opened: " + reason +
+                     "; reindexing a temporary copy failed too (" + printable(e.what(), 200) +
+                     (log.empty() ? std::string() : "; rosbag reindex said: " + log) +
                      "). The file is damaged beyond what rosbag reindex recovers");
   }
-  warnings->add("reindexed", "bag '" + path + "': " + reason + "; evaluated a copy reindexed by `rosbag reindex` (" +
-                                 copy + "): messages after the damage are lost, results are partial");
+  *damage = "the bag is damaged (" + reason + ") and was read from a copy reindexed by `rosbag reindex`";
+  warnings->add("reindexed", "bag '" + path + "': " + reason + "; evaluated a copy reindexed by `rosbag reindex`: "
+                                 "messages after the damage are lost, results are partial");
+  (*source)["reindexed"] = true;
   (*source)["reindexed_copy"] = copy;
-  (*source)["reindexed_copy_removed"] = true;  // evaluateBag deletes the copy when it is done
+  (*source)["damage"] = reason;
+  (*source)["reindexed_copy_removed"] = true;  // the temporary copy is removed when the evaluation ends
   return copy;
 }
 
@@ -197,41 +268,6 @@ std::string modelLabel(const std::string& model_path, const std::vector<std::str
   std::string out = label;
   for (int i = 2; std::find(taken.begin(), taken.end(), out) != taken.end(); ++i) out = label + "_" + std::to_string(i);
   return out;
-}
-
-/// Ground-truth depth image to CV_32FC1 metres with NaN invalid. 32FC1 (metres) or 16UC1 / mono16
-/// (millimetres, 0 invalid: REP 118). False with a reason for anything else.
-bool depthGroundTruthFromMsg(const sensor_msgs::Image& m, cv::Mat* out, std::string* why) {
-  const bool f32 = m.encoding == "32FC1";
-  const bool u16 = m.encoding == "16UC1" || m.encoding == "mono16";
-  if (!f32 && !u16) {
-    *why = "unsupported ground-truth encoding '" + m.encoding + "' (expected 32FC1 metres or 16UC1 millimetres)";
-    return false;
-  }
-  const std::size_t bpp = f32 ? 4 : 2;
-  if (m.width == 0 || m.height == 0 || m.step < m.width * bpp ||
-      m.data.size() < static_cast<std::size_t>(m.step) * m.height) {
-    *why = "ground-truth image " + std::to_string(m.width) + "x" + std::to_string(m.height) + " with step " +
-           std::to_string(m.step) + " and " + std::to_string(m.data.size()) + " bytes of data is inconsistent";
-    return false;
-  }
-  cv::Mat view(static_cast<int>(m.height), static_cast<int>(m.width), f32 ? CV_32FC1 : CV_16UC1,
-               const_cast<std::uint8_t*>(m.data.data()), m.step);
-  cv::Mat copy = view.clone();
-  const bool host_big = [] {
-    const std::uint16_t one = 1;
-    std::uint8_t b;
-    std::memcpy(&b, &one, 1);
-    return b == 0;
-  }();
-  if ((m.is_bigendian != 0) != host_big) {
-    for (int v = 0; v < copy.rows; ++v) {
-      std::uint8_t* p = copy.ptr<std::uint8_t>(v);
-      for (int u = 0; u < copy.cols; ++u) std::reverse(p + u * bpp, p + (u + 1) * bpp);
-    }
-  }
-  *out = f32 ? copy : depthFromMillimetres(copy);
-  return true;
 }
 
 BagEvalResult evaluateBag(const BagEvalOptions& o) {
@@ -274,7 +310,12 @@ BagEvalResult evaluateBag(const BagEvalOptions& o) {
   rosbag::Bag bag;
   json& source = report.source;
   source["bag"] = o.bag_path;
-  const std::string read_path = openBag(o, &bag, &warnings, &source);
+  ScopedFolder reindex_dir;  // a reindexed copy of a damaged bag; removed on every way out
+  std::string damage;
+  const std::string read_path = openBag(o, &bag, &warnings, &source, &reindex_dir, &damage);
+  // Errors about the bag's content say first that the bag was damaged: a reindexed copy of a cut
+  // bag may hold nothing, and "the bag is empty" alone would hide why.
+  const std::string bag_name = "bag '" + o.bag_path + "'" + (damage.empty() ? std::string() : " (" + damage + ")");
   const BagEvalTopics t{withSlash(o.topics.image), withSlash(o.topics.info), withSlash(o.topics.gt),
                         withSlash(o.topics.imu), withSlash(o.topics.tf), withSlash(o.topics.tf_static)};
   std::map<std::string, TopicInfo> topics;
@@ -293,16 +334,18 @@ BagEvalResult evaluateBag(const BagEvalOptions& o) {
     for (const auto& kv : topics) {
       s += "\n  " + kv.first + " (" + kv.second.datatype + ", " + std::to_string(kv.second.messages) + " messages)";
     }
-    return s.empty() ? std::string(" (none: the bag is empty)") : s;
+    if (!s.empty()) return s;
+    return damage.empty() ? std::string(" (none: the bag is empty)")
+                          : std::string(" (none: the reindexed copy of the damaged bag holds no messages)");
   };
   auto require = [&](const std::string& topic, const std::string& type, const std::string& flag, const std::string& why) {
     const auto it = topics.find(topic);
     if (it == topics.end() || it->second.messages == 0) {
-      throw InputError("bag '" + o.bag_path + "' has no messages on " + topic + " (" + why + "); choose the topic with " +
+      throw InputError(bag_name + " has no messages on " + topic + " (" + why + "); choose the topic with " +
                        flag + ". Topics in the bag:" + listing());
     }
     if (it->second.datatype != type) {
-      throw InputError("bag '" + o.bag_path + "': " + topic + " carries " + it->second.datatype + ", expected " + type +
+      throw InputError(bag_name + ": " + topic + " carries " + it->second.datatype + ", expected " + type +
                        " (" + why + "); choose another topic with " + flag);
     }
   };
@@ -313,7 +356,7 @@ BagEvalResult evaluateBag(const BagEvalOptions& o) {
   const bool have_tf = topics.count(t.tf) && topics[t.tf].messages > 0;
   const bool have_static = topics.count(t.tf_static) && topics[t.tf_static].messages > 0;
   if (!have_tf && !have_static) {
-    throw InputError("bag '" + o.bag_path + "' has no tf (" + t.tf + ", " + t.tf_static +
+    throw InputError(bag_name + " has no tf (" + t.tf + ", " + t.tf_static +
                      "): the true pose for the breakdowns comes from the tf chain " + o.true_gravity_frame + " -> ... -> "
                      "camera (gravity) and " + o.true_floor_frame + " -> ... -> camera (height)" +
                      (need_tf_for_pose ? std::string(", and the pose source needs it too") : std::string()) +
@@ -367,10 +410,12 @@ BagEvalResult evaluateBag(const BagEvalOptions& o) {
     try {
       rosbag::View sv(bag, rosbag::TopicQuery(t.tf_static));
       for (const rosbag::MessageInstance& m : sv) {
-        const tf2_msgs::TFMessage::ConstPtr msg = m.instantiate<tf2_msgs::TFMessage>();
+        std::string why;
+        const tf2_msgs::TFMessage::ConstPtr msg = decodeInstance<tf2_msgs::TFMessage>(m, ros_conv::WireType::kTfMessage, &why);
         if (!msg) {
           warnings.add("undecodable_static", t.tf_static + ": a message is not a readable tf2_msgs/TFMessage (type " +
-                                                 m.getDataType() + ", md5 " + m.getMD5Sum() + "); skipped");
+                                                 m.getDataType() + ", md5 " + m.getMD5Sum() +
+                                                 (why.empty() ? std::string() : ", " + why) + "); skipped");
           continue;
         }
         feedTf(*msg, true);
@@ -596,15 +641,16 @@ BagEvalResult evaluateBag(const BagEvalOptions& o) {
           continue;
         }
       }
+      std::string why;  // set by decodeInstance for a message that does not decode
       try {
         if (topic == t.tf) {
-          const tf2_msgs::TFMessage::ConstPtr msg = m.instantiate<tf2_msgs::TFMessage>();
+          const tf2_msgs::TFMessage::ConstPtr msg = decodeInstance<tf2_msgs::TFMessage>(m, ros_conv::WireType::kTfMessage, &why);
           if (msg) {
             feedTf(*msg, false);
             ++n_tf;
           }
         } else if (topic == t.imu) {
-          const sensor_msgs::Imu::ConstPtr msg = m.instantiate<sensor_msgs::Imu>();
+          const sensor_msgs::Imu::ConstPtr msg = decodeInstance<sensor_msgs::Imu>(m, ros_conv::WireType::kImu, &why);
           if (msg) {
             ++n_imu;
             const ImuMeasurement s = ros_conv::imuFromMsg(*msg);
@@ -613,28 +659,31 @@ BagEvalResult evaluateBag(const BagEvalOptions& o) {
             }
           }
         } else if (topic == t.image) {
-          const sensor_msgs::Image::ConstPtr msg = m.instantiate<sensor_msgs::Image>();
+          const sensor_msgs::Image::ConstPtr msg = decodeInstance<sensor_msgs::Image>(m, ros_conv::WireType::kImage, &why);
           if (msg) {
             ++n_images;
             images[msg->header.stamp] = msg;
           }
         } else if (topic == t.info) {
-          const sensor_msgs::CameraInfo::ConstPtr msg = m.instantiate<sensor_msgs::CameraInfo>();
+          const sensor_msgs::CameraInfo::ConstPtr msg = decodeInstance<sensor_msgs::CameraInfo>(m, ros_conv::WireType::kCameraInfo, &why);
           if (msg) {
             ++n_infos;
             infos[msg->header.stamp] = msg;
           }
         } else if (topic == t.gt) {
-          const sensor_msgs::Image::ConstPtr msg = m.instantiate<sensor_msgs::Image>();
+          const sensor_msgs::Image::ConstPtr msg = decodeInstance<sensor_msgs::Image>(m, ros_conv::WireType::kImage, &why);
           if (msg) {
             ++n_gts;
             gts[msg->header.stamp] = msg;
           }
         }
       } catch (const ros::serialization::StreamOverrunException& e) {
+        why = e.what();
+      }
+      if (!why.empty()) {
         ++n_undecodable;
         warnings.add("undecodable", "a message on " + topic + " at bag time " + fmtStamp(m.getTime()) +
-                                        " cannot be decoded (" + e.what() + "); skipped");
+                                        " cannot be decoded (" + why + "); skipped");
       }
       processReady(now, false);
     }
@@ -659,10 +708,7 @@ BagEvalResult evaluateBag(const BagEvalOptions& o) {
     }
   }
   bag.close();
-  if (source.contains("reindexed_copy")) {
-    std::error_code ec;
-    fs::remove_all(fs::path(source["reindexed_copy"].get<std::string>()).parent_path(), ec);
-  }
+  reindex_dir.remove();
 
   if (n_gt_unmatched > 0) {
     warnings.add("gt_unmatched", std::to_string(n_gt_unmatched) + " ground-truth image(s) on " + t.gt +
@@ -690,7 +736,7 @@ BagEvalResult evaluateBag(const BagEvalOptions& o) {
     }
     report.models.push_back(&s);
   }
-  if (source.contains("reindexed_copy")) complete = false;  // what lay after the damage is gone
+  if (!damage.empty()) complete = false;  // what lay after the damage is gone
   report.complete = complete;
   report.counts = {{"images", n_images},
                    {"camera_infos", n_infos},

@@ -1,12 +1,20 @@
 #include "pose_aware_depth/ros/conversions.h"
 
+#include <algorithm>
+#include <cstring>
 #include <cmath>
 #include <sstream>
 
 #include <cv_bridge/cv_bridge.h>
 #include <opencv2/imgproc.hpp>
 #include <sensor_msgs/image_encodings.h>
+#include <ros/serialization.h>
 #include <tf2_eigen/tf2_eigen.h>
+#include <tf2_msgs/TFMessage.h>
+
+#include "pose_aware_depth/core/dataset_io.h"
+#include "pose_aware_depth/core/input_limits.h"
+#include "pose_aware_depth/core/printable.h"
 
 namespace pose_aware_depth {
 namespace ros_conv {
@@ -50,7 +58,7 @@ InputProblem rgbFromImage(const sensor_msgs::ImageConstPtr& msg, cv::Mat* rgb) {
     channels = 1;
     code = cv::COLOR_GRAY2RGB;
   } else {
-    p.what = "unsupported encoding '" + e + "'";
+    p.what = "unsupported encoding '" + printable(e) + "'";
     p.fix = kEncodingFix;
     return p;
   }
@@ -59,11 +67,19 @@ InputProblem rgbFromImage(const sensor_msgs::ImageConstPtr& msg, cv::Mat* rgb) {
     p.fix = "check the camera driver";
     return p;
   }
+  const std::string size_problem = imageSizeProblem(msg->width, msg->height);
+  if (!size_problem.empty()) {
+    p.what = "image size " + size_problem;
+    p.fix = "check the camera driver (the message is malformed), or resize the images before this node";
+    return p;
+  }
   const std::size_t row_bytes = static_cast<std::size_t>(msg->width) * channels;
-  if (msg->step < row_bytes || msg->data.size() < static_cast<std::size_t>(msg->step) * msg->height) {
+  // The rows lie step bytes apart, so the data needs step * height bytes (at least row_bytes * height).
+  const std::size_t needed = std::max<std::size_t>(msg->step, row_bytes) * msg->height;
+  if (msg->step < row_bytes || msg->data.size() < needed) {
     std::ostringstream s;
     s << "inconsistent image: " << msg->width << "x" << msg->height << " " << e << " needs step >= "
-      << row_bytes << " and " << row_bytes * msg->height << " bytes, got step " << msg->step << " and "
+      << row_bytes << " and step * height = " << needed << " bytes, got step " << msg->step << " and "
       << msg->data.size() << " bytes";
     p.what = s.str();
     p.fix = "check the camera driver (the message is malformed)";
@@ -234,9 +250,151 @@ PosePrior posePriorToMsg(const PosePriorInfo& prior, const std_msgs::Header& hea
   return m;
 }
 
+namespace {
+// A walk over the ROS wire format (little-endian; a string or array is a uint32 count then its
+// elements), checking lengths only.
+class WireWalk {
+ public:
+  WireWalk(const std::uint8_t* data, std::size_t size) : p_(data), left_(size) {}
+  bool fixed(std::size_t n, const char* what) {
+    if (n > left_) return fail(std::string(what) + ": needs " + std::to_string(n) + " bytes, " + std::to_string(left_) + " left");
+    p_ += n;
+    left_ -= n;
+    return true;
+  }
+  bool count(std::uint32_t* n, const char* what) {
+    if (left_ < 4) return fail(std::string(what) + ": no room for its length");
+    *n = static_cast<std::uint32_t>(p_[0]) | static_cast<std::uint32_t>(p_[1]) << 8 |
+         static_cast<std::uint32_t>(p_[2]) << 16 | static_cast<std::uint32_t>(p_[3]) << 24;
+    p_ += 4;
+    left_ -= 4;
+    return true;
+  }
+  // An array of n elements of at least `element` bytes each (a string: element 1).
+  bool array(std::size_t element, const char* what) {
+    std::uint32_t n = 0;
+    if (!count(&n, what)) return false;
+    if (static_cast<std::uint64_t>(n) * element > left_) {
+      return fail(std::string(what) + ": length " + std::to_string(n) + " but " + std::to_string(left_) + " bytes left");
+    }
+    return fixed(static_cast<std::size_t>(n) * element, what);
+  }
+  bool header() { return fixed(4 + 8, "header") && array(1, "header.frame_id"); }
+  bool end() { return left_ == 0 || fail(std::to_string(left_) + " bytes after the end of the message"); }
+  const std::string& problem() const { return problem_; }
+  std::size_t left() const { return left_; }
+  bool reject(const std::string& what) { return fail(what); }
+
+ private:
+  bool fail(const std::string& what) {
+    if (problem_.empty()) problem_ = what;
+    return false;
+  }
+  const std::uint8_t* p_;
+  std::size_t left_;
+  std::string problem_;
+};
+
+bool walk(WireType type, WireWalk& w) {
+  switch (type) {
+    case WireType::kImage:
+      return w.header() && w.fixed(8, "height, width") && w.array(1, "encoding") && w.fixed(1 + 4, "is_bigendian, step") &&
+             w.array(1, "data") && w.end();
+    case WireType::kCameraInfo:
+      return w.header() && w.fixed(8, "height, width") && w.array(1, "distortion_model") && w.array(8, "D") &&
+             w.fixed(8 * (9 + 9 + 12), "K, R, P") && w.fixed(4 * 2 + 4 * 4 + 1, "binning, roi") && w.end();
+    case WireType::kImu:
+      return w.header() && w.fixed(8 * (4 + 9 + 3 + 9 + 3 + 9), "orientation, angular_velocity, linear_acceleration") &&
+             w.end();
+    case WireType::kTfMessage: {
+      std::uint32_t n = 0;
+      if (!w.count(&n, "transforms")) return false;
+      // Each TransformStamped takes at least 4 + 8 + 4 + 4 + 7 * 8 = 76 bytes.
+      if (static_cast<std::uint64_t>(n) * 76 > w.left()) {
+        return w.reject("transforms: length " + std::to_string(n) + " but " + std::to_string(w.left()) + " bytes left");
+      }
+      for (std::uint32_t i = 0; i < n; ++i) {
+        if (!(w.header() && w.array(1, "child_frame_id") && w.fixed(7 * 8, "transform"))) return false;
+      }
+      return w.end();
+    }
+  }
+  return false;
+}
+}  // namespace
+
+std::string wireProblem(WireType type, const std::uint8_t* data, std::size_t size) {
+  WireWalk w(data, size);
+  if (walk(type, w)) return "";
+  return w.problem().empty() ? std::string("malformed message") : w.problem();
+}
+
+template <class M>
+bool decodeMessage(WireType type, const std::uint8_t* data, std::size_t size, M* msg, std::string* why) {
+  const std::string problem = wireProblem(type, data, size);
+  if (!problem.empty()) {
+    *why = "malformed message (" + problem + ")";
+    return false;
+  }
+  try {
+    ros::serialization::IStream stream(const_cast<std::uint8_t*>(data), static_cast<std::uint32_t>(size));
+    ros::serialization::deserialize(stream, *msg);
+  } catch (const ros::serialization::StreamOverrunException& e) {
+    *why = std::string("malformed message (") + e.what() + ")";
+    return false;
+  }
+  return true;
+}
+
+template bool decodeMessage(WireType, const std::uint8_t*, std::size_t, sensor_msgs::Image*, std::string*);
+template bool decodeMessage(WireType, const std::uint8_t*, std::size_t, sensor_msgs::CameraInfo*, std::string*);
+template bool decodeMessage(WireType, const std::uint8_t*, std::size_t, sensor_msgs::Imu*, std::string*);
+template bool decodeMessage(WireType, const std::uint8_t*, std::size_t, tf2_msgs::TFMessage*, std::string*);
+
 std::string tfFrameId(const std::string& frame_id) {
   return (!frame_id.empty() && frame_id[0] == '/') ? frame_id.substr(1) : frame_id;
 }
 
 }  // namespace ros_conv
+
+/// Ground-truth depth image to CV_32FC1 metres with NaN invalid. 32FC1 (metres) or 16UC1 / mono16
+/// (millimetres, 0 invalid: REP 118). False with a reason for anything else.
+bool depthGroundTruthFromMsg(const sensor_msgs::Image& m, cv::Mat* out, std::string* why) {
+  const bool f32 = m.encoding == "32FC1";
+  const bool u16 = m.encoding == "16UC1" || m.encoding == "mono16";
+  if (!f32 && !u16) {
+    *why = "unsupported ground-truth encoding '" + printable(m.encoding) +
+           "' (expected 32FC1 metres or 16UC1 millimetres)";
+    return false;
+  }
+  const std::string size_problem = imageSizeProblem(m.width, m.height);
+  if (!size_problem.empty()) {
+    *why = "ground-truth image size " + size_problem;
+    return false;
+  }
+  const std::size_t bpp = f32 ? 4 : 2;
+  if (m.step < static_cast<std::size_t>(m.width) * bpp || m.data.size() < static_cast<std::size_t>(m.step) * m.height) {
+    *why = "ground-truth image " + std::to_string(m.width) + "x" + std::to_string(m.height) + " with step " +
+           std::to_string(m.step) + " and " + std::to_string(m.data.size()) + " bytes of data is inconsistent";
+    return false;
+  }
+  cv::Mat view(static_cast<int>(m.height), static_cast<int>(m.width), f32 ? CV_32FC1 : CV_16UC1,
+               const_cast<std::uint8_t*>(m.data.data()), m.step);
+  cv::Mat copy = view.clone();
+  const bool host_big = [] {
+    const std::uint16_t one = 1;
+    std::uint8_t b;
+    std::memcpy(&b, &one, 1);
+    return b == 0;
+  }();
+  if ((m.is_bigendian != 0) != host_big) {
+    for (int v = 0; v < copy.rows; ++v) {
+      std::uint8_t* p = copy.ptr<std::uint8_t>(v);
+      for (int u = 0; u < copy.cols; ++u) std::reverse(p + u * bpp, p + (u + 1) * bpp);
+    }
+  }
+  *out = f32 ? copy : depthFromMillimetres(copy);
+  return true;
+}
+
 }  // namespace pose_aware_depth

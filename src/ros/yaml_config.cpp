@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/printable.h"
 
 namespace pose_aware_depth {
 
@@ -56,30 +57,30 @@ std::map<std::string, YamlValue> readSimpleYaml(const std::string& path) {
     if (body[0] == '-' || body[0] == '[' || body[0] == '{' || body[0] == '&' || body[0] == '*' || body[0] == '|' ||
         body[0] == '>') {
       throw InputError(loc + "only 'key: value' lines are supported (no lists, flow maps, anchors or block "
-                             "scalars): '" + body + "'");
+                             "scalars): '" + printable(body) + "'");
     }
     const std::size_t colon = body.find(':');
     if (colon == std::string::npos || colon == 0) {
-      throw InputError(loc + "expected 'key: value', got '" + body + "'");
+      throw InputError(loc + "expected 'key: value', got '" + printable(body) + "'");
     }
     const std::string key = trim(body.substr(0, colon));
     std::string value = trim(body.substr(colon + 1));
-    if (key.find_first_of(" \"'") != std::string::npos) throw InputError(loc + "unsupported key '" + key + "'");
+    if (key.find_first_of(" \"'") != std::string::npos) throw InputError(loc + "unsupported key '" + printable(key) + "'");
     if (value.empty()) {  // a section header: read the keys below it as top-level keys
       section_indent = static_cast<int>(indent);
       continue;
     }
     if (value[0] == '"' || value[0] == '\'') {
       const char q = value[0];
-      if (value.size() < 2 || value.back() != q) throw InputError(loc + "unterminated quoted value for '" + key + "'");
+      if (value.size() < 2 || value.back() != q) throw InputError(loc + "unterminated quoted value for '" + printable(key) + "'");
       value = value.substr(1, value.size() - 2);
     } else if (value[0] == '[' || value[0] == '{' || value[0] == '|' || value[0] == '>' || value[0] == '&' ||
                value[0] == '*') {
-      throw InputError(loc + "'" + key + "': only scalar values are supported (no lists, maps, anchors or block "
+      throw InputError(loc + "'" + printable(key) + "': only scalar values are supported (no lists, maps, anchors or block "
                              "scalars)");
     }
     if (out.count(key)) {
-      throw InputError(loc + "'" + key + "' is given twice (first on line " + std::to_string(out[key].line) + ")");
+      throw InputError(loc + "'" + printable(key) + "' is given twice (first on line " + std::to_string(out[key].line) + ")");
     }
     out[key] = YamlValue{value, line};
   }
@@ -89,7 +90,7 @@ std::map<std::string, YamlValue> readSimpleYaml(const std::string& path) {
 void applyPipelineParameters(const std::map<std::string, YamlValue>& values, const std::string& path,
                              FramePipelineConfig* c, std::vector<std::string>* ignored) {
   auto where = [&](const std::string& key) {
-    return path + ":" + std::to_string(values.at(key).line) + ": " + key;
+    return path + ":" + std::to_string(values.at(key).line) + ": " + printable(key);
   };
   auto number = [&](const std::string& key, double* dst) {
     if (!values.count(key)) return false;
@@ -109,7 +110,7 @@ void applyPipelineParameters(const std::map<std::string, YamlValue>& values, con
       if (used != t.size() || !std::isfinite(v)) throw std::invalid_argument(t);
       *dst = v;
     } catch (const std::exception&) {
-      throw InputError(where(key) + ": expected a number (or .inf), got '" + t + "'");
+      throw InputError(where(key) + ": expected a number (or .inf), got '" + printable(t) + "'");
     }
     return true;
   };
@@ -121,7 +122,7 @@ void applyPipelineParameters(const std::map<std::string, YamlValue>& values, con
     } else if (t == "false" || t == "False" || t == "FALSE") {
       *dst = false;
     } else {
-      throw InputError(where(key) + ": expected true or false, got '" + t + "'");
+      throw InputError(where(key) + ": expected true or false, got '" + printable(t) + "'");
     }
   };
   auto text = [&](const std::string& key, std::string* dst) {

@@ -5,12 +5,15 @@
 #include <cmath>
 #include <iostream>
 #include <limits>
+#include <memory>
 #include <sstream>
 
 #include "cli.h"
 #include "pose_aware_depth/core/array_io.h"
 #include "pose_aware_depth/core/cpp_encoder.h"
 #include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/input_limits.h"
+#include "pose_aware_depth/core/staged_file.h"
 
 namespace pose_aware_depth {
 namespace {
@@ -52,7 +55,7 @@ int runEncode(const std::vector<std::string>& args) {
                    "Write the CPP pose map (Camera Pose Matters, CVPR 2021) of one camera pose: the "
                    "per-pixel encoding of pitch, roll and height that a pose-aware depth model reads "
                    "beside RGB.");
-  p.option("width", "W", "image width, pixels", "", true);
+  p.option("width", "W", "image width, pixels (each side at most 1048576, W x H at most 67108864)", "", true);
   p.option("height", "H", "image height, pixels", "", true);
   p.option("fx", "F", "focal length along u, pixels", "", true);
   p.option("fy", "F", "focal length along v, pixels (default: --fx)");
@@ -85,6 +88,12 @@ int runEncode(const std::vector<std::string>& args) {
   CameraIntrinsics k;
   k.width = sideFlag(p, "width");
   k.height = sideFlag(p, "height");
+  // The map is made in memory before it is written (float32, 1 plane, naive 3): refuse a size that
+  // would be a multi-gigabyte allocation before making it.
+  const std::string size_problem = imageSizeProblem(k.width, k.height, kMaxSide, kMaxImagePixels);
+  if (!size_problem.empty()) {
+    throw cli::UsageError("--width x --height: " + size_problem + "; a map is float32 (4 bytes per pixel and plane)");
+  }
   k.fx = positiveFlag(p, "fx");
   k.fy = p.isSet("fy") ? positiveFlag(p, "fy") : k.fx;
   k.cx = p.isSet("cx") ? p.num("cx") : (k.width - 1) / 2.0;
@@ -120,11 +129,20 @@ int runEncode(const std::vector<std::string>& args) {
   const CameraPose pose{pitch_deg * kDeg, roll_deg * kDeg, height_m};
   const CppMap map = encoder.encode(pose);
 
-  writeFloatPlanes(out_path, map.planes);
+  // Both outputs or neither: each is written under a temporary name and renamed at the end, so a PNG
+  // that cannot be written leaves no map behind (and no half-written file is ever visible).
+  StagedFile out_file(out_path);
+  out_file.write([&](const std::string& path) { writeFloatPlanes(path, map.planes); });
   const bool atan = opt.variant == CppVariant::kAtan;
+  std::unique_ptr<StagedFile> png_file;
   if (p.isSet("png")) {
-    writeColourPng(png_path, map.planes, atan ? 0.0 : -1.0, atan ? 1.5707963267948966 : 1.0);
+    png_file = std::make_unique<StagedFile>(png_path);
+    png_file->write([&](const std::string& path) {
+      writeColourPng(path, map.planes, atan ? 0.0 : -1.0, atan ? 1.5707963267948966 : 1.0);
+    });
   }
+  out_file.commit();
+  if (png_file) png_file->commit();
 
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
   for (const cv::Mat& plane : map.planes) {

@@ -157,3 +157,31 @@ TEST_F(CmdEncode, HelpDocumentsEveryFlag) {
     EXPECT_NE(out.find(flag), std::string::npos) << flag;
   }
 }
+
+// A PNG that cannot be written must not leave the map written before it (outputs are complete or
+// absent), nor a temporary file.
+TEST_F(CmdEncode, FailedPngLeavesNoMapBehind) {
+  std::string out;
+  const int rc = run(kCamera + "--pitch-deg 60 --roll-deg 0 --cam-height-m 1.2 --out '" + path("ok.npy") +
+                         "' --png '" + path("no_such_folder/x.png") + "'",
+                     &out);
+  EXPECT_EQ(rc, 1) << out;
+  EXPECT_NE(out.find(path("no_such_folder/x.png")), std::string::npos) << out;
+  EXPECT_EQ(out.find(".partial-"), std::string::npos) << "the message must name the user's path: " << out;
+  EXPECT_FALSE(fs::exists(path("ok.npy")));
+  for (const auto& e : fs::directory_iterator(dir_)) {
+    EXPECT_EQ(e.path().filename().string().find(".partial-"), std::string::npos) << e.path();
+  }
+}
+
+// 10^6 x 10^6 passes the per-side limit; the pixel count is refused before anything is allocated.
+TEST_F(CmdEncode, RefusesAMapTooLargeToAllocate) {
+  std::string out;
+  const int rc = run("--width 1000000 --height 1000000 --fx 300 --pitch-deg 60 --roll-deg 0 --cam-height-m 1.2 "
+                     "--out '" + path("big.npy") + "'",
+                     &out);
+  EXPECT_EQ(rc, 2) << out;
+  EXPECT_NE(out.find("1000000x1000000 pixels is more than 67108864 pixels"), std::string::npos) << out;
+  EXPECT_EQ(out.find("OpenCV"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(path("big.npy")));
+}

@@ -96,6 +96,9 @@ struct Models {
   std::string inconsistent;    ///< contract says 3 channels for pose encoding cpp
   std::string wrong_shape;     ///< returns N x 2 x H x W
   std::string not_torchscript; ///< a text file
+  std::string raises;          ///< works on zeros (load), raises on any other input
+  std::string shape_shift;     ///< 1x1xHxW on zeros, 1x1x2x2 on any other input
+  std::string huge_input;      ///< contract asks for a 100000 x 24 input
   std::string python_log;      ///< what the python run printed
 };
 
@@ -116,6 +119,9 @@ inline const Models& models() {
     r.inconsistent = dir + "/inconsistent.pt";
     r.wrong_shape = dir + "/wrong_shape.pt";
     r.not_torchscript = dir + "/not_torchscript.pt";
+    r.raises = dir + "/raises.pt";
+    r.shape_shift = dir + "/shape_shift.pt";
+    r.huge_input = dir + "/huge_input.pt";
     writeText(r.not_torchscript, "this is not a TorchScript archive\n");
     std::ostringstream py;
     py << "import argparse, json, sys\n"
@@ -150,7 +156,21 @@ inline const Models& models() {
        << "room['training'] = {'mode': 'cpp', 'dataset': {'id': 'eval-test-fixture', 'train_list_path': "
        << quote(scratch("dataset") + "/splits/test.txt") << "}}\n"
        << "torch.jit.script(Room()).save(d + '/room_trained_on_test.pt', _extra_files={mm.CONTRACT_FILE: json.dumps(room)})\n"
-       << "torch.jit.script(Two()).save(d + '/inconsistent.pt', _extra_files={mm.CONTRACT_FILE: json.dumps(bad)})\n";
+       << "torch.jit.script(Two()).save(d + '/inconsistent.pt', _extra_files={mm.CONTRACT_FILE: json.dumps(bad)})\n"
+       << "class Raises(torch.nn.Module):\n"
+       << "    def forward(self, x: torch.Tensor) -> torch.Tensor:\n"
+       << "        if bool(x.abs().sum() > 0):\n"
+       << "            raise RuntimeError('boom: this model refuses real images')\n"
+       << "        return torch.tanh(x[:, 0:1])\n"
+       << "torch.jit.script(Raises()).save(d + '/raises.pt', _extra_files={mm.CONTRACT_FILE: json.dumps(good)})\n"
+       << "class Shift(torch.nn.Module):\n"
+       << "    def forward(self, x: torch.Tensor) -> torch.Tensor:\n"
+       << "        if bool(x.abs().sum() > 0):\n"
+       << "            return torch.tanh(x[:, 0:1, 0:2, 0:2])\n"
+       << "        return torch.tanh(x[:, 0:1])\n"
+       << "torch.jit.script(Shift()).save(d + '/shape_shift.pt', _extra_files={mm.CONTRACT_FILE: json.dumps(good)})\n"
+       << "huge = dict(good, input=dict(good['input'], width=100000))\n"
+       << "torch.jit.script(Two()).save(d + '/huge_input.pt', _extra_files={mm.CONTRACT_FILE: json.dumps(huge)})\n";
     const std::string script = dir + "/make_fixture_models.py";
     writeText(script, py.str());
     const CommandResult res = runCommand("/usr/bin/python3 " + quote(script));

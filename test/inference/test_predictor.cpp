@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include <functional>
+
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 
@@ -105,6 +107,61 @@ TEST(DepthPredictor, ContractRoundTrip) {
   bad = nlohmann::json::parse(c.toJson());
   bad["format"] = "something/else";
   EXPECT_THROW(ModelContract::fromJson(bad.dump(), "x"), InputError);
+}
+
+// What a contract may ask for is bounded (model_contract.h), so a hostile file cannot make a loader
+// allocate gigabytes: sides, pixel count, channels and lengths, and integer fields that are not
+// integers (nlohmann's get<int>() of 1e300 would be an out-of-range conversion).
+TEST(ModelContractBounds, RefusesSizesChannelsAndLengthsBeyondTheLimits) {
+  const nlohmann::json good = {{"format", ModelContract::kFormat}, {"kind", "depth"},
+                               {"input", {{"width", 160}, {"height", 120}, {"channels", 4}}},
+                               {"pose_encoding", "cpp"}};
+  EXPECT_EQ(ModelContract::fromJson(good.dump(), "ok.pt").input_width, 160);
+  struct Case {
+    const char* what;
+    std::function<void(nlohmann::json&)> edit;
+    const char* expected;
+  };
+  const std::vector<Case> cases = {
+      {"width 100000", [](nlohmann::json& j) { j["input"]["width"] = 100000; }, "input.width' = 100000 is outside [1, 4096]"},
+      {"height 0", [](nlohmann::json& j) { j["input"]["height"] = 0; }, "input.height' = 0 is outside [1, 4096]"},
+      {"negative", [](nlohmann::json& j) { j["input"]["width"] = -3; }, "outside [1, 4096]"},
+      {"2^40", [](nlohmann::json& j) { j["input"]["width"] = 1LL << 40; }, "outside [1, 4096]"},
+      {"uint64", [](nlohmann::json& j) { j["input"]["width"] = 18446744073709551615ULL; }, "outside [1, 4096]"},
+      {"float", [](nlohmann::json& j) { j["input"]["width"] = 1e300; }, "input.width' must be an integer"},
+      {"4096 x 4096", [](nlohmann::json& j) { j["input"]["width"] = 4096; j["input"]["height"] = 4096; },
+       "more than 8388608 pixels"},
+      {"channels", [](nlohmann::json& j) { j["input"]["channels"] = 1000; }, "input.channels' = 1000 is outside [1, 64]"},
+      {"depth max", [](nlohmann::json& j) { j["depth"] = {{"min_m", 1.0}, {"max_m", 1e9}}; }, "max_m <= 1000"},
+      {"ceiling", [](nlohmann::json& j) { j["ceiling_m"] = 1e12; }, "ceiling_m must be in (0, 1000]"},
+      {"tau", [](nlohmann::json& j) { j["clip_tau_m"] = -1.0; }, "clip_tau_m must be in (0, 1000]"},
+  };
+  for (const Case& c : cases) {
+    nlohmann::json j = good;
+    c.edit(j);
+    try {
+      ModelContract::fromJson(j.dump(), "hostile.pt");
+      ADD_FAILURE() << c.what << " accepted";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("hostile.pt"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(c.expected), std::string::npos) << c.what << ": " << e.what();
+    }
+  }
+  // The largest accepted input: 4096 x 2048 = 2^23 pixels.
+  nlohmann::json big = good;
+  big["input"]["width"] = 4096;
+  big["input"]["height"] = 2048;
+  EXPECT_EQ(ModelContract::fromJson(big.dump(), "big.pt").input_height, 2048);
+  // Control bytes in a string field are escaped in the message.
+  nlohmann::json esc = good;
+  esc["pose_encoding"] = "cpp\x1b[2J";
+  try {
+    ModelContract::fromJson(esc.dump(), "esc.pt");
+    ADD_FAILURE() << "bad encoding accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()).find('\x1b'), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("cpp\\x1B[2J"), std::string::npos) << e.what();
+  }
 }
 
 // A 640x360 (16:9) image into the 32x24 (4:3) model: centre crop 480x360 at column 80, then a
@@ -313,6 +370,43 @@ TEST(DepthPredictor, LoadErrorsNameTheFileAndTheReason) {
   expectLoadError([&] { DepthPredictor p(""); }, {"empty"});
   // ModelLoadError is an InputError: callers that only know the core error type still catch it.
   EXPECT_THROW(DepthPredictor p(missing), InputError);
+}
+
+// A contract that asks for a 100000-pixel-wide input is refused at load, before any buffer is made
+// (it used to allocate gigabytes and stall for minutes).
+TEST(DepthPredictor, HugeContractInputIsRefusedAtLoad) {
+  expectLoadError([&] { DepthPredictor p(models().huge_input); },
+                  {models().huge_input, "input.width", "100000", "outside [1, 4096]"});
+}
+
+// A model whose code raises on a frame: the error names the model file and carries the model's own
+// message (the last line of the TorchScript traceback), not only the traceback.
+TEST(DepthPredictor, ForwardThatRaisesNamesTheModelFile) {
+  DepthPredictor predictor(models().raises);  // zeros at load time pass
+  const CameraIntrinsics k = CameraIntrinsics::centred(64, 48, 50.0);
+  try {
+    predictor.predict(randomRgb(64, 48, 3), k, nullptr);
+    ADD_FAILURE() << "no error";
+  } catch (const ModelRunError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find(models().raises), std::string::npos) << msg;
+    EXPECT_NE(msg.find("boom: this model refuses real images"), std::string::npos) << msg;
+    EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
+  }
+}
+
+// An output whose shape changes after load is refused on that frame, never copied past its end.
+TEST(DepthPredictor, OutputShapeChangeAfterLoadIsAnError) {
+  DepthPredictor predictor(models().shape_shift);
+  const CameraIntrinsics k = CameraIntrinsics::centred(64, 48, 50.0);
+  try {
+    predictor.predict(randomRgb(64, 48, 3), k, nullptr);
+    ADD_FAILURE() << "no error";
+  } catch (const ModelRunError& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find(models().shape_shift), std::string::npos) << msg;
+    EXPECT_NE(msg.find("[1, 1, 2, 2]"), std::string::npos) << msg;
+  }
 }
 
 TEST(PoseRegressor, PredictsAPoseAndRejectsDepthModels) {

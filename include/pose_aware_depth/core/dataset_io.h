@@ -132,6 +132,14 @@ void writeFrameList(const std::string& path, const std::vector<std::int64_t>& id
 /// "<path>: ..." when missing.
 std::vector<std::int64_t> readFrameList(const std::string& path);
 
+/// Where a frame list named `list` lies: `list` itself when it is a file, else `list` relative to the
+/// data folder `dir` (so "splits/test.txt" works from anywhere). InputError starting with `what`
+/// (e.g. "--list" or "train frame list") when it names a folder ("is a folder, not a file") or
+/// nothing ("does not exist", naming both places looked at); `example` is the split name of the
+/// example in the fix (e.g. "test": DIR/splits/test.txt).
+std::string resolveFrameListPath(const std::string& dir, const std::string& list, const std::string& what,
+                                 const std::string& example);
+
 /// Frame ids of the records whose scene is in `scenes`, in record order.
 std::vector<std::int64_t> frameIdsInScenes(const std::vector<FrameRecord>& records,
                                            const std::vector<int>& scenes);

@@ -25,6 +25,14 @@ class ModelLoadError : public InputError {
   using InputError::InputError;
 };
 
+/// A model whose code failed on a frame (its forward raised, or returned a tensor of another shape or
+/// type than at load time). what() names the model file and gives the model's own error (the last
+/// line of a TorchScript traceback). An InputError: the model file is the input at fault.
+class ModelRunError : public InputError {
+ public:
+  using InputError::InputError;
+};
+
 /// LibTorch's intra-op thread pool is process-wide: every predictor (and nodelet) in one process
 /// shares it. n <= 0 means one thread per core. Returns the count in force afterwards.
 int setTorchThreads(int n);

@@ -23,6 +23,16 @@ enum class ModelKind { kDepth, kPose };
 struct ModelContract {
   static constexpr const char* kExtraFileName = "pose_aware_depth_contract.json";
   static constexpr const char* kFormat = "pose_aware_depth.model/1";
+  /// Bounds on what a contract may ask for, so that a damaged or hostile file cannot make a loader
+  /// (the nodelet, eval, bag-eval) allocate gigabytes per frame for its input: each input side at
+  /// most 4096 pixels, at most 8 Mpx in all (2^23, e.g. 4096 x 2048: a 7-channel float input of
+  /// 235 MB), at most 64 channels, lengths (ceiling_m, clip_tau_m, depth.max_m) at most 1000 m.
+  /// What the network itself allocates is up to its code: a TorchScript file is a program, so load
+  /// only models you trust (README, "Trust model").
+  static constexpr int kMaxInputSide = 4096;
+  static constexpr long long kMaxInputPixels = 1LL << 23;
+  static constexpr int kMaxInputChannels = 64;
+  static constexpr double kMaxLengthM = 1000.0;
 
   ModelKind kind = ModelKind::kDepth;
   std::string architecture;       ///< e.g. "unet", "compact", "posenet", or a user's name
@@ -38,8 +48,8 @@ struct ModelContract {
   /// project version...). Fields above are parsed from it; unknown keys are kept for round trips.
   nlohmann::json document;
 
-  /// Parses and checks consistency (channels agree with the encoding and layout, sizes positive,
-  /// C > 0, tau > 0, depth range sane). Throws InputError "<source>: <problem>".
+  /// Parses and checks consistency (channels agree with the encoding and layout, sizes and lengths
+  /// within the bounds above, C > 0, tau > 0, 0 < depth min < max). Throws InputError "<source>: <problem>".
   static ModelContract fromJson(const std::string& text, const std::string& source);
   /// The document with the parsed fields written back (so edits to fields are saved).
   std::string toJson() const;

@@ -32,6 +32,7 @@
 #include <opencv2/core.hpp>
 #include <sensor_msgs/Image.h>
 
+#include "pose_aware_depth/ros/conversions.h"
 #include "pose_aware_depth/ros/eval_report.h"
 #include "pose_aware_depth/ros/frame_pipeline.h"
 
@@ -86,10 +87,7 @@ struct BagEvalResult {
 /// and reported in result.report (warnings, counts, complete).
 BagEvalResult evaluateBag(const BagEvalOptions& options);
 
-/// Ground-truth depth message to CV_32FC1 metres, NaN invalid: 32FC1 (metres; copied, byte order
-/// fixed) or 16UC1 / mono16 (millimetres, 0 invalid, REP 118; via the core's depthFromMillimetres).
-/// False with a reason (`why`) for another encoding or an inconsistent step / data size.
-bool depthGroundTruthFromMsg(const sensor_msgs::Image& msg, cv::Mat* depth_m, std::string* why);
+/// depthGroundTruthFromMsg (ground-truth depth messages) is in conversions.h.
 
 /// A valid ROS name component from a model file name ("models/cpp-pda.v2.pt" -> "cpp_pda_v2"),
 /// made unique against `taken` by a _2, _3, ... suffix.

@@ -5,6 +5,8 @@
 // Every check that can fail returns an InputProblem instead of throwing, because a bad message must
 // cost one frame and a throttled warning, never the node: `what` says what is wrong with the message,
 // `fix` what the user can do about it. The caller adds the topic name.
+#include <cstddef>
+#include <cstdint>
 #include <string>
 
 #include <Eigen/Geometry>
@@ -78,8 +80,29 @@ sensor_msgs::Imu imuToMsg(const ImuSample& sample, const ros::Time& stamp, const
 geometry_msgs::TransformStamped transformMsg(const Eigen::Isometry3d& T_parent_child, const std::string& parent,
                                              const std::string& child, const ros::Time& stamp);
 
+/// The message types read from bags (bag-eval) in serialized form.
+enum class WireType { kImage, kCameraInfo, kImu, kTfMessage };
+
+/// Checks that a serialized message of this type is well-formed enough to decode: every length
+/// prefix (strings, arrays) fits in the bytes that follow, and the message ends where the type does.
+/// ROS's deserializer resizes each array to its declared length before it checks that the bytes are
+/// there, so a corrupt or hostile 20-byte message could otherwise allocate 4 GB per field. Empty when
+/// fine, else what is wrong ("data: length 4000000000 but 12 bytes left").
+std::string wireProblem(WireType type, const std::uint8_t* data, std::size_t size);
+
+/// wireProblem, then ros::serialization's decoding of `data` into *msg (Image, CameraInfo, Imu or
+/// tf2_msgs/TFMessage). False with a reason for a message that does not decode.
+template <class M>
+bool decodeMessage(WireType type, const std::uint8_t* data, std::size_t size, M* msg, std::string* why);
+
 /// Frame id without a leading '/' (tf2 rejects those; old drivers still send them).
 std::string tfFrameId(const std::string& frame_id);
 
 }  // namespace ros_conv
+
+/// Ground-truth depth message to CV_32FC1 metres, NaN invalid: 32FC1 (metres; copied, byte order
+/// fixed) or 16UC1 / mono16 (millimetres, 0 invalid, REP 118; via the core's depthFromMillimetres).
+/// False with a reason (`why`) for another encoding or an inconsistent step / data size.
+bool depthGroundTruthFromMsg(const sensor_msgs::Image& msg, cv::Mat* depth_m, std::string* why);
+
 }  // namespace pose_aware_depth

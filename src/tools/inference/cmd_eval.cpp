@@ -97,15 +97,9 @@ CameraPose noisyPose(const CameraPose& truth, const PoseNoise& n, std::int64_t i
 
 // ---- input -----------------------------------------------------------------------------------------
 
-// A list path as given, or relative to the data folder (so "splits/test.txt" works from anywhere),
-// as `padepth train` resolves its lists.
+// A list path as given, or relative to the data folder, as `padepth train` resolves its lists.
 std::string resolveList(const std::string& dir, const std::string& list, const std::string& flag) {
-  std::error_code ec;
-  if (fs::is_regular_file(list, ec)) return list;
-  const std::string inside = (fs::path(dir) / list).string();
-  if (fs::path(list).is_relative() && fs::is_regular_file(inside, ec)) return inside;
-  throw InputError("--" + flag + " '" + list + "' does not exist (also looked for '" + inside +
-                   "'); give a frame list, one frame id per line, e.g. " + dir + "/splits/test.txt");
+  return resolveFrameListPath(dir, list, "--" + flag, "test");
 }
 
 std::shared_ptr<const DatasetReader> openDataset(const std::string& dir, const std::string& flag) {

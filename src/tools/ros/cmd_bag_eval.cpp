@@ -169,11 +169,18 @@ int runBagEval(const std::vector<std::string>& raw_args) {
   }
   const std::vector<std::string> written = writeEvalReport(report_dir, r.report);
 
+  // Said on stdout, so also under --quiet: a damaged bag is never reported as merely short.
+  std::string incomplete;
+  if (r.report.source.contains("damage")) {
+    incomplete = " -- INCOMPLETE: the bag is damaged (" + r.report.source["damage"].get<std::string>() +
+                 ") and was read from a reindexed copy; messages after the damage are lost, partial results";
+  } else if (!r.report.complete) {
+    incomplete = " -- INCOMPLETE: reading stopped early, partial results";
+  }
   std::printf("%s: %lld frames processed, %lld scored (pose source %s), %.1f s, %.2f frames/s%s\n", o.bag_path.c_str(),
               static_cast<long long>(r.frames_processed), static_cast<long long>(r.frames_scored),
               r.report.pose_source.c_str(), r.report.wall_s,
-              r.report.wall_s > 0 ? r.frames_processed / r.report.wall_s : 0.0,
-              r.report.complete ? "" : " -- INCOMPLETE: reading stopped early, partial results");
+              r.report.wall_s > 0 ? r.frames_processed / r.report.wall_s : 0.0, incomplete.c_str());
   std::printf("%s", evalSummaryTable(r.report).c_str());
   std::printf("pooled metrics (headline) over the same frames for every model; depth scored in [1, 10] m; 'used': "
               "frames with at least one valid ground-truth pixel\n");

@@ -368,6 +368,30 @@ TEST(BagEval, TruncatedBagGivesPartialResults) {
   EXPECT_FALSE(fs::exists(j["source"]["reindexed_copy"].get<std::string>()));
 }
 
+// A bag cut so short that its reindexed copy holds nothing: the error says that the bag is damaged
+// and was reindexed (not only "the bag is empty"), and the temporary folder is gone on this exit
+// path too (it used to stay behind in /tmp after every such run).
+TEST(BagEval, DamagedBagErrorSaysSoAndLeavesNoTemporaryFolder) {
+  const bagtest::SharedBag& s = sharedBag();
+  const std::string cut = bagtest::scratchDir() + "/cut_short.bag";
+  copyPrefix(s.bag, cut, 0.002);
+  const std::string temp = bagtest::scratchDir() + "/reindex_temp";
+  fs::create_directories(temp);
+  BagEvalOptions o = options(cut, {bagtest::testModel("tiny_cpp.pt")}, PoseSourceKind::kTf);
+  o.temp_dir = temp;
+  const std::string e = errorOf(o);
+  EXPECT_NE(e.find("damaged"), std::string::npos) << e;
+  EXPECT_NE(e.find("reindex"), std::string::npos) << e;
+  EXPECT_EQ(e.find("the bag is empty"), std::string::npos) << e;
+  EXPECT_TRUE(fs::is_empty(temp)) << "left behind: " << fs::directory_iterator(temp)->path();
+  // The successful path removes it as well.
+  const std::string partial = bagtest::scratchDir() + "/cut_60.bag";
+  copyPrefix(s.bag, partial, 0.6);
+  o.bag_path = partial;
+  evaluate(o, bagtest::scratchDir() + "/cut_60");
+  EXPECT_TRUE(fs::is_empty(temp));
+}
+
 TEST(BagEval, CorruptChunkStopsWithPartialResults) {
   const bagtest::SharedBag& s = sharedBag();
   std::ifstream f(s.bag, std::ios::binary);

@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
+#include <ros/serialization.h>
 #include <sensor_msgs/image_encodings.h>
+#include <tf2_msgs/TFMessage.h>
 
 #include "pose_aware_depth/ros/conversions.h"
 #include "ros_test_support.h"
@@ -119,6 +121,107 @@ TEST(RosConversions, BadImagesAreProblemsWithAFix) {
   p = rgbFromImage(empty, &out);
   EXPECT_FALSE(p.ok());
   EXPECT_NE(p.what.find("empty image"), std::string::npos);
+}
+
+// The byte count in the message follows the actual step: a 160x120 rgb8 image with step 487 needs
+// 487 * 120 = 58440 bytes (it used to say 480 * 120 = 57600).
+TEST(RosConversions, StepMessageComputesTheBytesFromTheActualStep) {
+  sensor_msgs::ImagePtr msg(new sensor_msgs::Image);
+  msg->width = 160;
+  msg->height = 120;
+  msg->encoding = enc::RGB8;
+  msg->step = 487;
+  msg->data.assign(57600, 0);
+  cv::Mat out;
+  const InputProblem p = rgbFromImage(msg, &out);
+  ASSERT_FALSE(p.ok());
+  EXPECT_NE(p.what.find("needs step >= 480 and step * height = 58440 bytes, got step 487 and 57600 bytes"),
+            std::string::npos) << p.what;
+  msg->data.assign(58440, 0);
+  EXPECT_TRUE(rgbFromImage(msg, &out).ok());
+  EXPECT_EQ(out.size(), cv::Size(160, 120));
+}
+
+// Sizes beyond the image limits are refused by their header fields alone (the data may be any size),
+// and encodings with control bytes are escaped in the message.
+TEST(RosConversions, HugeOrHostileImageHeadersAreProblems) {
+  sensor_msgs::ImagePtr msg(new sensor_msgs::Image);
+  msg->width = 4000000000u;
+  msg->height = 1;
+  msg->encoding = enc::MONO8;
+  msg->step = 4000000000u;
+  cv::Mat out;
+  InputProblem p = rgbFromImage(msg, &out);
+  ASSERT_FALSE(p.ok());
+  EXPECT_NE(p.what.find("side longer than 65536"), std::string::npos) << p.what;
+  msg->width = 10000;
+  msg->height = 10000;
+  msg->step = 10000;
+  p = rgbFromImage(msg, &out);
+  ASSERT_FALSE(p.ok());
+  EXPECT_NE(p.what.find("more than 67108864 pixels"), std::string::npos) << p.what;
+  msg->encoding = std::string("rgb8\x1b[2J", 8);
+  p = rgbFromImage(msg, &out);
+  ASSERT_FALSE(p.ok());
+  EXPECT_NE(p.what.find("'rgb8\\x1B[2J'"), std::string::npos) << p.what;
+}
+
+template <class M>
+std::vector<std::uint8_t> wire(const M& msg) {
+  std::vector<std::uint8_t> bytes(ros::serialization::serializationLength(msg));
+  ros::serialization::OStream os(bytes.data(), static_cast<std::uint32_t>(bytes.size()));
+  ros::serialization::serialize(os, msg);
+  return bytes;
+}
+
+void putU32(std::vector<std::uint8_t>* b, std::size_t at, std::uint32_t v) {
+  for (int i = 0; i < 4; ++i) (*b)[at + i] = static_cast<std::uint8_t>(v >> (8 * i));
+}
+
+// A corrupt length must be refused before ROS's deserializer resizes an array to it (it allocates
+// first and checks the bytes afterwards: 4 GB for a 4-byte lie).
+TEST(RosConversions, DecodeMessageChecksEveryLengthFirst) {
+  const std_msgs::Header h = test::header(ros::Time(3, 500));
+  const sensor_msgs::ImagePtr img = test::imageMsg(testRgb(), h, enc::RGB8);
+  std::vector<std::uint8_t> b = wire(*img);
+  sensor_msgs::Image back;
+  std::string why;
+  ASSERT_TRUE(decodeMessage(WireType::kImage, b.data(), b.size(), &back, &why)) << why;
+  EXPECT_EQ(back.data, img->data);
+  EXPECT_EQ(back.encoding, img->encoding);
+  EXPECT_EQ(back.header.stamp, img->header.stamp);
+  // The data length (the last uint32 before the pixels) claims 4 GB.
+  std::vector<std::uint8_t> lie = b;
+  putU32(&lie, b.size() - img->data.size() - 4, 0xFFFFFFF0u);
+  EXPECT_FALSE(decodeMessage(WireType::kImage, lie.data(), lie.size(), &back, &why));
+  EXPECT_NE(why.find("data: length 4294967280"), std::string::npos) << why;
+  // Truncated by one byte, one byte too many, and the wrong type.
+  EXPECT_FALSE(decodeMessage(WireType::kImage, b.data(), b.size() - 1, &back, &why));
+  std::vector<std::uint8_t> longer = b;
+  longer.push_back(0);
+  EXPECT_FALSE(decodeMessage(WireType::kImage, longer.data(), longer.size(), &back, &why));
+  EXPECT_NE(why.find("1 bytes after the end"), std::string::npos) << why;
+  sensor_msgs::Imu imu;
+  EXPECT_FALSE(decodeMessage(WireType::kImu, b.data(), b.size(), &imu, &why));
+
+  const CameraIntrinsics k{300.0, 310.0, 159.5, 119.0, 320, 240};
+  const std::vector<std::uint8_t> ci = wire(*test::infoMsg(k, h));
+  sensor_msgs::CameraInfo info;
+  ASSERT_TRUE(decodeMessage(WireType::kCameraInfo, ci.data(), ci.size(), &info, &why)) << why;
+  EXPECT_EQ(info.K[0], 300.0);
+
+  tf2_msgs::TFMessage tf;
+  tf.transforms.resize(2);
+  tf.transforms[0].child_frame_id = "camera";
+  tf.transforms[1].header.frame_id = "odom";
+  std::vector<std::uint8_t> tb = wire(tf);
+  tf2_msgs::TFMessage tf_back;
+  ASSERT_TRUE(decodeMessage(WireType::kTfMessage, tb.data(), tb.size(), &tf_back, &why)) << why;
+  ASSERT_EQ(tf_back.transforms.size(), 2u);
+  EXPECT_EQ(tf_back.transforms[0].child_frame_id, "camera");
+  putU32(&tb, 0, 0x7FFFFFFFu);  // 2^31 transforms of >= 76 bytes each
+  EXPECT_FALSE(decodeMessage(WireType::kTfMessage, tb.data(), tb.size(), &tf_back, &why));
+  EXPECT_NE(why.find("transforms: length 2147483647"), std::string::npos) << why;
 }
 
 TEST(RosConversions, CameraInfoIntrinsicsAndChecks) {
