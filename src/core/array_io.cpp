@@ -12,6 +12,9 @@
 #include <opencv2/imgproc.hpp>
 
 #include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/input_limits.h"
+#include "pose_aware_depth/core/printable.h"
+#include "pose_aware_depth/core/staged_file.h"
 
 namespace pose_aware_depth {
 
@@ -143,7 +146,8 @@ void writeNpy(const std::string& path, const std::vector<cv::Mat>& planes) {
   header.push_back('\n');
   if (header.size() > 65535) throw InputError("cannot write '" + path + "': NPY header too long");
 
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  StagedFile staged(path);  // complete or absent: written under a temporary name, then renamed
+  std::ofstream out(staged.path(), std::ios::binary | std::ios::trunc);
   if (!out) {
     throw InputError("cannot write '" + path + "': cannot create the file (does the folder exist, is it writable?)");
   }
@@ -157,6 +161,7 @@ void writeNpy(const std::string& path, const std::vector<cv::Mat>& planes) {
   }
   out.close();
   if (!out) throw InputError("cannot write '" + path + "': writing failed (disk full?)");
+  staged.commit();
 }
 
 std::vector<cv::Mat> readNpy(const std::string& path) {
@@ -186,7 +191,7 @@ std::vector<cv::Mat> readNpy(const std::string& path) {
   }
   const std::string descr = npyField(header, "descr");
   if (descr != "'<f4'") {
-    throw InputError("cannot read '" + path + "': dtype " + (descr.empty() ? "?" : descr) +
+    throw InputError("cannot read '" + path + "': dtype " + (descr.empty() ? "?" : printable(descr)) +
                      " is not supported (only little-endian float32, '<f4')");
   }
   if (npyField(header, "fortran_order") != "False") {
@@ -195,16 +200,34 @@ std::vector<cv::Mat> readNpy(const std::string& path) {
   const std::string shape_text = npyField(header, "shape");
   const std::vector<long long> shape = shape_text.empty() ? std::vector<long long>() : parseShape(shape_text);
   if (shape.size() != 2 && shape.size() != 3) {
-    throw InputError("cannot read '" + path + "': shape " + (shape_text.empty() ? "?" : shape_text) +
+    throw InputError("cannot read '" + path + "': shape " + (shape_text.empty() ? "?" : printable(shape_text)) +
                      " is not (H, W) or (C, H, W)");
   }
   const long long c = shape.size() == 3 ? shape[0] : 1;
   const long long h = shape[shape.size() - 2], w = shape[shape.size() - 1];
-  if (c <= 0 || h <= 0 || w <= 0 || h > (1 << 24) || w > (1 << 24) || c > (1 << 16) || c * h * w > (1LL << 31)) {
-    throw InputError("cannot read '" + path + "': unsupported shape " + shape_text);
+  // Bounded before any product is formed (no overflow) and before anything is allocated: each plane
+  // within the image limits (input_limits.h), at most kMaxNpyPlanes planes, at most 2^28 floats.
+  constexpr long long kMaxNpyPlanes = 1024;
+  const std::string plane_problem = imageSizeProblem(w, h);
+  if (c <= 0 || c > kMaxNpyPlanes || !plane_problem.empty() || c * h * w > (1LL << 28)) {
+    throw InputError("cannot read '" + path + "': unsupported shape " + printable(shape_text) +
+                     (plane_problem.empty() ? std::string(" (at most ") + std::to_string(kMaxNpyPlanes) +
+                                                  " planes and 268435456 values)"
+                                            : " (each plane: " + plane_problem + ")"));
+  }
+  const std::streamsize bytes = static_cast<std::streamsize>(c * h * w * 4);
+  // The file must hold the data before a buffer of its declared size is made: a 100-byte file must
+  // not allocate a gigabyte.
+  const std::streampos data_start = in.tellg();
+  in.seekg(0, std::ios::end);
+  const std::streamoff available = in.tellg() - data_start;
+  in.seekg(data_start);
+  if (data_start < 0 || available < bytes) {
+    throw InputError("cannot read '" + path + "': file is shorter than its shape " + printable(shape_text) + " needs (" +
+                     std::to_string(bytes) + " bytes of data, " + std::to_string(std::max<std::streamoff>(available, 0)) +
+                     " present)");
   }
   cv::Mat block(static_cast<int>(c * h), static_cast<int>(w), CV_32FC1);
-  const std::streamsize bytes = static_cast<std::streamsize>(c * h * w * 4);
   if (!in.read(reinterpret_cast<char*>(block.data), bytes)) {
     throw InputError("cannot read '" + path + "': file is shorter than its shape " + shape_text + " needs");
   }
@@ -224,14 +247,16 @@ void writeFloatTiff(const std::string& path, const std::vector<cv::Mat>& planes)
   checkPlanes(path, planes);
   bool ok = false;
   std::string why;
+  StagedFile staged(path);  // complete or absent (a multi-page TIFF is written page by page)
   try {
-    ok = planes.size() == 1 ? cv::imwrite(path, planes[0]) : cv::imwritemulti(path, planes);
+    ok = planes.size() == 1 ? cv::imwrite(staged.path(), planes[0]) : cv::imwritemulti(staged.path(), planes);
   } catch (const cv::Exception& e) {
     why = std::string(": ") + e.what();
   }
   if (!ok) {
     throw InputError("cannot write '" + path + "' as TIFF (does the folder exist, is it writable?)" + why);
   }
+  staged.commit();
 }
 
 std::vector<cv::Mat> readFloatTiff(const std::string& path) {
@@ -290,12 +315,14 @@ void writeColourPng(const std::string& path, const std::vector<cv::Mat>& planes,
   colour.setTo(cv::Scalar(0, 0, 0), invalid);
   bool ok = false;
   std::string why;
+  StagedFile staged(path);  // complete or absent
   try {
-    ok = cv::imwrite(path, colour);
+    ok = cv::imwrite(staged.path(), colour);
   } catch (const cv::Exception& e) {
     why = std::string(": ") + e.what();
   }
   if (!ok) throw InputError("cannot write '" + path + "' (does the folder exist, is it writable?)" + why);
+  staged.commit();
 }
 
 }  // namespace pose_aware_depth

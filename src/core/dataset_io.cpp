@@ -17,6 +17,7 @@
 
 #include "pose_aware_depth/core/error.h"
 #include "pose_aware_depth/core/printable.h"
+#include "pose_aware_depth/core/staged_file.h"
 #include "pose_aware_depth/core/rgbd_sample.h"
 
 namespace pose_aware_depth {
@@ -196,17 +197,21 @@ void writeFramesCsv(const std::string& path, const std::vector<FrameRecord>& rec
     for (std::size_t i = 7; i < v.size(); ++i) out << "," << formatDouble(v[i]);
     out << "\n";
   }
-  std::ofstream f(path, std::ios::binary);
+  StagedFile staged(path);  // complete or absent: written under a temporary name, then renamed
+  std::ofstream f(staged.path(), std::ios::binary);
   f << out.str();
   f.close();
   if (!f) throw InputError(path + ": cannot write the file");
+  staged.commit();
 }
 
 void writeMetaJson(const std::string& path, const nlohmann::json& meta) {
-  std::ofstream f(path, std::ios::binary);
+  StagedFile staged(path);
+  std::ofstream f(staged.path(), std::ios::binary);
   f << meta.dump(2) << "\n";
   f.close();
   if (!f) throw InputError(path + ": cannot write the file");
+  staged.commit();
 }
 
 FrameRecord makeFrameRecord(std::int64_t id, int scene_id, const CameraIntrinsics& intrinsics,
@@ -394,10 +399,12 @@ void writeFrameList(const std::string& path, const std::vector<std::int64_t>& id
     while (std::getline(c, l)) out << "# " << l << "\n";
   }
   for (std::int64_t id : ids) out << id << "\n";
-  std::ofstream f(path, std::ios::binary);
+  StagedFile staged(path);
+  std::ofstream f(staged.path(), std::ios::binary);
   f << out.str();
   f.close();
   if (!f) throw InputError(path + ": cannot write the frame list");
+  staged.commit();
 }
 
 std::vector<std::int64_t> readFrameList(const std::string& path) {

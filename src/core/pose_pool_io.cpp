@@ -10,6 +10,7 @@
 
 #include "pose_aware_depth/core/error.h"
 #include "pose_aware_depth/core/printable.h"
+#include "pose_aware_depth/core/staged_file.h"
 
 namespace pose_aware_depth {
 namespace {
@@ -161,12 +162,14 @@ void writePosePoolCsv(const std::string& path, const std::vector<PoseSample>& ro
     for (double x : v) o << "," << num17(x);
     o << "\n";
   }
-  std::ofstream f(path, std::ios::binary | std::ios::trunc);
+  StagedFile staged(path);  // complete or absent: written under a temporary name, then renamed
+  std::ofstream f(staged.path(), std::ios::binary | std::ios::trunc);
   if (!f) throw InputError("cannot write pose pool '" + path + "': cannot open it for writing");
   const std::string text = o.str();
   f.write(text.data(), static_cast<std::streamsize>(text.size()));
   f.close();
   if (!f) throw InputError("cannot write pose pool '" + path + "': write failed (disk full?)");
+  staged.commit();
 }
 
 PosePool readPosePoolCsv(const std::string& path) {

@@ -12,6 +12,7 @@
 
 #include "pose_aware_depth/core/breakdown_plot.h"
 #include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/staged_file.h"
 #include "pose_aware_depth/core/pose_bins.h"
 
 namespace pose_aware_depth {
@@ -37,10 +38,13 @@ std::string fmt(double v, int decimals = 4) {
 }
 
 void writeFile(const std::string& path, const std::string& text) {
-  std::ofstream f(path, std::ios::binary);
+  StagedFile staged(path);  // complete or absent: written under a temporary name, then renamed
+  std::ofstream f(staged.path(), std::ios::binary);
   if (!f) throw InputError("report: cannot write '" + path + "' (does the folder exist? permissions?)");
   f << text;
+  f.close();
   if (!f) throw InputError("report: writing '" + path + "' failed (disk full?)");
+  staged.commit();
 }
 
 std::vector<DepthMetricsResult> results(const EvalReport& r) {

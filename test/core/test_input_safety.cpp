@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include "pose_aware_depth/core/array_io.h"
 #include "pose_aware_depth/core/dataset_io.h"
 #include "pose_aware_depth/core/error.h"
 #include "pose_aware_depth/core/input_limits.h"
@@ -183,4 +184,33 @@ TEST(InputSafety, ReadersEscapeByteGarbage) {
   // A megabyte "value" is cut, not echoed.
   const std::string long_list = s.write("long.txt", std::string(1 << 20, 'z') + "\n");
   EXPECT_LT(messageOf([&] { pad::readFrameList(long_list); }).size(), 400u);
+}
+
+namespace {
+// An NPY 1.0 file with this shape text and `data_bytes` bytes of data (zeros).
+std::string npyWithShape(const std::string& shape, std::size_t data_bytes) {
+  std::string header = "{'descr': '<f4', 'fortran_order': False, 'shape': " + shape + ", }";
+  while ((10 + header.size() + 1) % 64) header += ' ';
+  header += '\n';
+  std::string f = std::string("\x93NUMPY\x01\x00", 8);
+  f += static_cast<char>(header.size() & 0xff);
+  f += static_cast<char>(header.size() >> 8);
+  return f + header + std::string(data_bytes, '\0');
+}
+}  // namespace
+
+// A shape is bounded before any product of its dimensions is formed (no overflow) and the file must
+// hold the data before a buffer of the declared size is allocated.
+TEST(InputSafety, NpyShapeIsCheckedBeforeAllocating) {
+  Scratch s;
+  const std::string ok = s.write("ok.npy", npyWithShape("(2, 3)", 24));
+  EXPECT_EQ(pad::readNpy(ok)[0].size(), cv::Size(3, 2));
+  const std::string overflow = s.write("overflow.npy", npyWithShape("(65536, 16777216, 16777216)", 0));
+  EXPECT_NE(messageOf([&] { pad::readNpy(overflow); }).find("unsupported shape"), std::string::npos);
+  const std::string many = s.write("many.npy", npyWithShape("(64, 8192, 8192)", 0));
+  EXPECT_NE(messageOf([&] { pad::readNpy(many); }).find("268435456 values"), std::string::npos);
+  // 4096 x 4096 floats would be 64 MiB; the file holds 8 bytes of data.
+  const std::string short_file = s.write("short.npy", npyWithShape("(4096, 4096)", 8));
+  const std::string m = messageOf([&] { pad::readNpy(short_file); });
+  EXPECT_NE(m.find("67108864 bytes of data, 8 present"), std::string::npos) << m;
 }

@@ -40,6 +40,7 @@
 #include "pose_aware_depth/core/breakdown_plot.h"
 #include "pose_aware_depth/core/camera_pose.h"
 #include "pose_aware_depth/core/dataset_io.h"
+#include "pose_aware_depth/core/staged_file.h"
 #include "pose_aware_depth/core/depth_metrics.h"
 #include "pose_aware_depth/core/depth_normalisation.h"
 #include "pose_aware_depth/core/error.h"
@@ -344,10 +345,13 @@ std::string markdownReport(const EvalRun& run, const ModelContract& contract, co
 }
 
 void writeText(const std::string& path, const std::string& text, const std::string& flag) {
-  std::ofstream f(path, std::ios::binary);
+  StagedFile staged(path);  // complete or absent: written under a temporary name, then renamed
+  std::ofstream f(staged.path(), std::ios::binary);
   if (!f) throw InputError("--" + flag + " '" + path + "' cannot be written (does its folder exist?)");
   f << text;
+  f.close();
   if (!f) throw InputError("--" + flag + " '" + path + "': write failed (disk full?)");
+  staged.commit();
 }
 
 void checkWritable(const std::string& path, const std::string& flag) {
