@@ -54,10 +54,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       for (geometry_msgs::TransformStamped x : tf.transforms) {
         x.header.frame_id = ros_conv::tfFrameId(x.header.frame_id);
         x.child_frame_id = ros_conv::tfFrameId(x.child_frame_id);
-        buffer.setTransform(x, "bag", false);
+        // As bag-eval's feedTf: tf2 throws std::runtime_error for a stamp near the end of ros::Time's
+        // range (cache pruning overflows); bag-eval counts it as a rejected transform.
         try {
+          buffer.setTransform(x, "bag", false);
           buffer.lookupTransform(x.header.frame_id, x.child_frame_id, ros::Time(0));
         } catch (const tf2::TransformException&) {
+        } catch (const std::runtime_error&) {
         }
       }
     }

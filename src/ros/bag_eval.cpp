@@ -401,7 +401,13 @@ BagEvalResult evaluateBag(const BagEvalOptions& o) {
       geometry_msgs::TransformStamped x = tr;
       x.header.frame_id = ros_conv::tfFrameId(x.header.frame_id);
       x.child_frame_id = ros_conv::tfFrameId(x.child_frame_id);
-      if (!buffer.setTransform(x, "bag", is_static)) ++n_tf_rejected;
+      // tf2 throws for a stamp near the end of ros::Time's range (its cache pruning overflows, found
+      // by fuzz_bag_stream): one bad transform must not stop reading the bag.
+      try {
+        if (!buffer.setTransform(x, "bag", is_static)) ++n_tf_rejected;
+      } catch (const std::exception&) {
+        ++n_tf_rejected;
+      }
     }
   };
   bool complete = true;
