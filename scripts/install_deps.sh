@@ -18,6 +18,7 @@ PKGS=(
   python3-sensor-msgs python3-diagnostic-msgs
   rsync ccache catkin-lint
   libdynamic-reconfigure-config-init-mutex-dev python3-dynamic-reconfigure
+  clang libfuzzer-14-dev
 )
 if [ "${PADEPTH_SKIP_APT:-0}" = "1" ]; then
   echo "install_deps: PADEPTH_SKIP_APT=1, not installing"; exit 0

@@ -20,6 +20,7 @@
 #include "pose_aware_depth/core/breakdown_plot.h"
 #include "pose_aware_depth/core/depth_normalisation.h"
 #include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/staged_file.h"
 #include "pose_aware_depth/inference/dataset_evaluation.h"
 
 namespace pose_aware_depth {
@@ -39,10 +40,13 @@ std::string fmt(double v, int decimals = 4) {
 std::string fileName(const std::string& path) { return fs::path(path).filename().string(); }
 
 void writeText(const std::string& path, const std::string& text, const std::string& flag) {
-  std::ofstream f(path, std::ios::binary);
+  StagedFile staged(path);  // complete or absent: written under a temporary name, then renamed
+  std::ofstream f(staged.path(), std::ios::binary);
   if (!f) throw InputError("--" + flag + " '" + path + "' cannot be written (does its folder exist?)");
   f << text;
+  f.close();
   if (!f) throw InputError("--" + flag + " '" + path + "': write failed (disk full?)");
+  staged.commit();
 }
 
 void checkWritable(const std::string& path, const std::string& flag) {
