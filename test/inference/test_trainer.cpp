@@ -221,7 +221,10 @@ TEST_F(TrainerTest, EndToEndLossFallsAndSavedModelMatches) {
   EXPECT_EQ(t["validation"]["step"], r.best_step);
   EXPECT_DOUBLE_EQ(t["validation"]["l1_normalised_depth"].get<double>(), r.best_val_loss);
   EXPECT_EQ(t["project_version"], PADEPTH_VERSION);
-  EXPECT_FALSE(t["init"]["path"].get<std::string>().empty());
+  // The parent is named by its file name and weights digest, never by a machine path.
+  EXPECT_EQ(t["init"]["source"], "file");
+  EXPECT_EQ(t["init"]["file"].get<std::string>(), fs::path(models_["cpp"]).filename().string());
+  EXPECT_FALSE(t["init"].contains("path"));
 
   // Same weights, same thread count, same graph: bit-identical outputs expected (measured: equal).
   const std::vector<float> in = valInputs(c);
