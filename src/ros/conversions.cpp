@@ -378,9 +378,12 @@ bool depthGroundTruthFromMsg(const sensor_msgs::Image& m, cv::Mat* out, std::str
            std::to_string(m.step) + " and " + std::to_string(m.data.size()) + " bytes of data is inconsistent";
     return false;
   }
-  cv::Mat view(static_cast<int>(m.height), static_cast<int>(m.width), f32 ? CV_32FC1 : CV_16UC1,
-               const_cast<std::uint8_t*>(m.data.data()), m.step);
-  cv::Mat copy = view.clone();
+  // Row by row: a ROS step need not be a multiple of the pixel size (cv::Mat refuses such a step).
+  cv::Mat copy(static_cast<int>(m.height), static_cast<int>(m.width), f32 ? CV_32FC1 : CV_16UC1);
+  for (int v = 0; v < copy.rows; ++v) {
+    std::memcpy(copy.ptr<std::uint8_t>(v), m.data.data() + static_cast<std::size_t>(m.step) * v,
+                static_cast<std::size_t>(m.width) * bpp);
+  }
   const bool host_big = [] {
     const std::uint16_t one = 1;
     std::uint8_t b;

@@ -1,5 +1,6 @@
 // ROS message <-> core conversions and their input checks (no roscore).
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include <gtest/gtest.h>
@@ -94,6 +95,26 @@ TEST(RosConversions, RowPaddingIsHonoured) {
   cv::Mat out;
   ASSERT_TRUE(rgbFromImage(msg, &out).ok());
   EXPECT_EQ(maxAbsDiff(out, rgb), 0.0);
+}
+
+TEST(RosConversions, GroundTruthDepthWithAnOddStep) {
+  // Found by fuzz_ros_messages: a 16UC1 step that is not a multiple of 2 bytes made cv::Mat throw.
+  sensor_msgs::Image m;
+  m.encoding = "16UC1";
+  m.width = 3;
+  m.height = 2;
+  m.step = 7;  // 6 bytes of pixels + 1 byte of padding per row
+  m.data.assign(m.step * m.height, 0);
+  const std::uint16_t mm[2][3] = {{1000, 0, 2500}, {65535, 1, 400}};
+  for (int v = 0; v < 2; ++v) std::memcpy(m.data.data() + m.step * v, mm[v], sizeof(mm[v]));
+  cv::Mat d;
+  std::string why;
+  ASSERT_TRUE(depthGroundTruthFromMsg(m, &d, &why)) << why;
+  ASSERT_EQ(d.type(), CV_32FC1);
+  EXPECT_FLOAT_EQ(d.at<float>(0, 0), 1.0f);
+  EXPECT_TRUE(std::isnan(d.at<float>(0, 1)));  // 0 mm: invalid (REP 118)
+  EXPECT_FLOAT_EQ(d.at<float>(0, 2), 2.5f);
+  EXPECT_FLOAT_EQ(d.at<float>(1, 2), 0.4f);
 }
 
 TEST(RosConversions, BadImagesAreProblemsWithAFix) {
