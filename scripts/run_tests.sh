@@ -47,6 +47,7 @@ case "$mode" in
 esac
 # shellcheck source=scripts/build_paths.sh
 source "$ROOT/scripts/build_paths.sh"
+export BUILD_DIR DEVEL_DIR  # scripts/build.sh reads them
 fi
 
 # Sanitizer runs: build the named gtest suites in their own folder, run them one by one. A finding
