@@ -211,7 +211,9 @@ TEST(NodeletOutputs, ColorizedRgbCloudObstaclesScanAndLevelFrame) {
   EXPECT_GT(band_points, 0);  // the tiny model's depth (1-10 m) crosses the band at pitch 80 deg
 
   // RGB-only: depth is published, obstacles and scan are not, and the diagnostics say why.
-  ASSERT_TRUE(waitUntil([&] { return depth_rgbonly.depthCount() >= 5; }, 10.0)) << rosout.dump();
+  // Its frames were published at the pace of the first nodelet: under load the one-slot hand-off may
+  // drop some (newest kept), so depth is required, not all five.
+  ASSERT_TRUE(waitUntil([&] { return depth_rgbonly.depthCount() >= 1; }, 10.0)) << rosout.dump();
   ros::WallDuration(0.5).sleep();
   EXPECT_EQ(obstacles_rgbonly.count(), 0u);
   EXPECT_EQ(scan_rgbonly.count(), 0u);
