@@ -57,8 +57,8 @@
 # A training without MODEL.pt.done resumes from MODEL.pt.ckpt (`padepth train --resume`; the trainer
 # checkpoints at every epoch end and on SIGINT). Ctrl-C or SIGTERM: the running trainings get SIGINT
 # (they write their checkpoint and exit 130), evaluations are stopped, the markdown is rewritten, the
-# script exits 130; run the same command again (same --work) to continue, in this session or a later
-# one. Outputs are written to temporary names and renamed, so a killed step never looks finished.
+# script exits 130; run the same command again (same --work) to continue, now or after a
+# reboot. Outputs are written to temporary names and renamed, so a killed step never looks finished.
 # The work folder records its configuration (config.txt); a run with other sizes refuses to reuse it.
 # A lock (flock on WORK/.lock) keeps two runs off one work folder.
 set -euo pipefail
