@@ -57,10 +57,13 @@ case "$JOBS" in ''|*[!0-9]*|0) echo "train_robot_models: --jobs must be a positi
 # ---- configuration ----------------------------------------------------------------------------------
 NICE="${NICE:-19}"
 MONITOR_S="${MONITOR_S:-900}"
-STEPS_DEFAULT="${STEPS_DEFAULT:-16000}"   # ~2.5 CPU s per step at 160x120 with PDA: ~11 core-hours
-STEPS_VANILLA="${STEPS_VANILLA:-16000}"
-STEPS_QUALITY="${STEPS_QUALITY:-6000}"    # ~2.6x the pixels per step: ~11 core-hours
-STEPS_POSE="${STEPS_POSE:-6000}"
+# Measured on an idle core: 2.4 s per step at 160x120 (16 inputs), so 8000 steps (~20 epochs of the
+# Natural training split) take ~5.3 core-hours, well inside the 12-16 core-hour budget per model: the
+# cosine decay ends the run, and the validation curve in the report shows whether it had plateaued.
+STEPS_DEFAULT="${STEPS_DEFAULT:-8000}"
+STEPS_VANILLA="${STEPS_VANILLA:-8000}"
+STEPS_QUALITY="${STEPS_QUALITY:-4000}"    # ~2.6x the pixels per step: ~7 core-hours
+STEPS_POSE="${STEPS_POSE:-4000}"
 QUALITY_W="${QUALITY_W:-256}"; QUALITY_H="${QUALITY_H:-192}"
 N_NATURAL="${N_NATURAL:-4000}"            # interiornet preset, seed 21, 320x240, synth's scene-wise split
 N_UNIFORM="${N_UNIFORM:-2400}"            # uniform preset, seed 22

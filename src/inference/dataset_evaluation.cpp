@@ -471,20 +471,34 @@ DatasetEvalOutput evaluateDataset(const DatasetEvalOptions& opt) {
   if (training.is_object() && training.contains("dataset") && training["dataset"].is_object() &&
       training["dataset"].value("id", std::string()) == run.dataset_id) {
     const std::set<std::int64_t> test_ids(ids.begin(), ids.end());
-    for (const std::pair<const char*, const char*>& list : {std::make_pair("train_list_path", "training"),
-                                                            std::make_pair("val_list_path", "validation")}) {
-      const std::string lp = training["dataset"].value(list.first, std::string());
+    // The record names each list inside the dataset folder (with its digest); records of older
+    // models carry an absolute "<which>_list_path" instead.
+    struct ListRef { const char* name_key; const char* digest_key; const char* legacy_key; const char* what; };
+    for (const ListRef& list : {ListRef{"train_list", "train_list_digest", "train_list_path", "training"},
+                                ListRef{"val_list", "val_list_digest", "val_list_path", "validation"}}) {
+      const json& d = training["dataset"];
+      std::string lp;
       std::error_code ec;
+      const std::string name = d.value(list.name_key, std::string());
+      if (!name.empty() && fs::path(name).is_relative()) {
+        for (const fs::path& candidate : {fs::path(run.data_dir) / name, fs::path(run.data_dir) / "splits" / name}) {
+          if (fs::is_regular_file(candidate, ec)) { lp = candidate.string(); break; }
+        }
+      }
+      if (lp.empty()) lp = d.value(list.legacy_key, std::string());
       if (lp.empty() || !fs::is_regular_file(lp, ec)) continue;
       std::size_t shared = 0;
       try {
-        for (std::int64_t id : readFrameList(lp)) shared += test_ids.count(id);
+        const std::vector<std::int64_t> listed = readFrameList(lp);
+        const std::string digest = d.value(list.digest_key, std::string());
+        if (!digest.empty() && digest != frameListDigest(listed)) continue;  // the list changed since
+        for (std::int64_t id : listed) shared += test_ids.count(id);
       } catch (const InputError&) {
         continue;  // the training list changed since; nothing to compare
       }
       if (shared > 0) {
         warnings.push_back(std::to_string(shared) + " test frame(s) are in the model's " +
-                           list.second + " list " + lp +
+                           list.what + " list " + lp +
                            " (same dataset id): these results are not a held-out evaluation");
       }
     }

@@ -40,6 +40,12 @@ std::string hex64(std::uint64_t v) {
 }
 }  // namespace
 
+std::string frameListDigest(const std::vector<std::int64_t>& ids) {
+  std::string text;
+  for (std::int64_t id : ids) text += std::to_string(id) + "\n";
+  return "fnv1a64:" + hex64(fnv1a(text));
+}
+
 const char* trainModeName(TrainMode mode) {
   for (const ModeRow& r : kModes) {
     if (r.mode == mode) return r.name;
@@ -139,6 +145,16 @@ std::string resolveList(const std::string& dir, const std::string& list, const c
   return resolveFrameListPath(dir, list, std::string(which) + " frame list", which);
 }
 
+// The list's path relative to the dataset folder when it lies inside it, else its file name.
+std::string listNameInDataset(const std::string& data_dir, const std::string& list_path) {
+  std::error_code ec;
+  const fs::path dir = fs::weakly_canonical(fs::absolute(data_dir, ec), ec);
+  const fs::path list = fs::weakly_canonical(fs::absolute(list_path, ec), ec);
+  const fs::path rel = list.lexically_relative(dir);
+  if (!rel.empty() && *rel.begin() != "..") return rel.generic_string();
+  return list.filename().string();
+}
+
 std::set<int> scenesOf(const DatasetReader& reader, const std::vector<std::int64_t>& ids) {
   std::set<int> scenes;
   for (std::int64_t id : ids) scenes.insert(reader.records()[reader.indexOfId(id)].scene_id);
@@ -181,16 +197,19 @@ TrainingData openTrainingData(const std::string& data_dir, const std::string& tr
   for (int s : val_scenes) shared += static_cast<int>(train_scenes.count(s));
 
   nlohmann::json& r = data.record;
-  r["folder"] = fs::absolute(data_dir, ec).lexically_normal().string();
+  // Names and digests only, never a machine path: a shipped contract must not say where it was built.
+  // The lists are named relative to the dataset folder where they lie in it (splits/train.txt), so
+  // `padepth eval` on the same dataset (same id) finds them again wherever the dataset is.
+  r["folder"] = fs::absolute(data_dir, ec).lexically_normal().filename().string();
   r["id"] = datasetIdFromMeta(reader->meta());
   r["meta_digest"] = "fnv1a64:" + hex64(fnv1a(reader->meta().dump()));
   r["frames"] = reader->size();
-  r["train_list"] = fs::path(train_path).filename().string();
-  r["train_list_path"] = fs::absolute(train_path, ec).lexically_normal().string();
+  r["train_list"] = listNameInDataset(data_dir, train_path);
+  r["train_list_digest"] = frameListDigest(train_ids);
   r["train_count"] = train_ids.size();
   r["train_scenes"] = train_scenes.size();
-  r["val_list"] = fs::path(val_path).filename().string();
-  r["val_list_path"] = fs::absolute(val_path, ec).lexically_normal().string();
+  r["val_list"] = listNameInDataset(data_dir, val_path);
+  r["val_list_digest"] = frameListDigest(val_ids);
   r["val_count"] = val_ids.size();
   r["val_scenes"] = val_scenes.size();
   r["scenes_in_both"] = shared;

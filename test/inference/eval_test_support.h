@@ -91,7 +91,9 @@ struct Models {
   std::string room;
   /// The room model with a training record that names the fixture dataset and its TEST list as the
   /// training list (for the train/test overlap warning).
-  std::string room_trained_on_test;
+  std::string room_trained_on_test;        ///< legacy record: absolute train_list_path
+  std::string room_trained_on_test_named;  ///< record: list named inside the dataset folder
+  std::string room_trained_on_other_list;  ///< record: same list name, another list's digest
   std::string no_contract;     ///< TorchScript module saved without the contract extra file
   std::string inconsistent;    ///< contract says 3 channels for pose encoding cpp
   std::string wrong_shape;     ///< returns N x 2 x H x W
@@ -115,6 +117,8 @@ inline const Models& models() {
     r.pose = dir + "/pose.pt";
     r.room = dir + "/room.pt";
     r.room_trained_on_test = dir + "/room_trained_on_test.pt";
+    r.room_trained_on_test_named = dir + "/room_trained_on_test_named.pt";
+    r.room_trained_on_other_list = dir + "/room_trained_on_other_list.pt";
     r.no_contract = dir + "/no_contract.pt";
     r.inconsistent = dir + "/inconsistent.pt";
     r.wrong_shape = dir + "/wrong_shape.pt";
@@ -156,6 +160,10 @@ inline const Models& models() {
        << "room['training'] = {'mode': 'cpp', 'dataset': {'id': 'eval-test-fixture', 'train_list_path': "
        << quote(scratch("dataset") + "/splits/test.txt") << "}}\n"
        << "torch.jit.script(Room()).save(d + '/room_trained_on_test.pt', _extra_files={mm.CONTRACT_FILE: json.dumps(room)})\n"
+       << "room['training'] = {'mode': 'cpp', 'dataset': {'id': 'eval-test-fixture', 'train_list': 'test.txt'}}\n"
+       << "torch.jit.script(Room()).save(d + '/room_trained_on_test_named.pt', _extra_files={mm.CONTRACT_FILE: json.dumps(room)})\n"
+       << "room['training']['dataset']['train_list_digest'] = 'fnv1a64:0000000000000000'\n"
+       << "torch.jit.script(Room()).save(d + '/room_trained_on_other_list.pt', _extra_files={mm.CONTRACT_FILE: json.dumps(room)})\n"
        << "torch.jit.script(Two()).save(d + '/inconsistent.pt', _extra_files={mm.CONTRACT_FILE: json.dumps(bad)})\n"
        << "class Raises(torch.nn.Module):\n"
        << "    def forward(self, x: torch.Tensor) -> torch.Tensor:\n"

@@ -377,6 +377,20 @@ TEST(PadepthEval, WarnsWhenTestFramesWereTrainedOn) {
   EXPECT_TRUE(trueRun()["warnings"].empty());
 }
 
+// Records without machine paths name the list inside the dataset folder ("test.txt" is found under
+// splits/); a digest that does not match the list found there means another list, so no warning.
+TEST(PadepthEval, FindsTheTrainingListByNameInsideTheDataset) {
+  const std::string out = scratch("eval_overlap_named.json");
+  const eval_test::CommandResult r = runPadepth(evalArgs(models().room_trained_on_test_named, out, ""));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("warning: 9 test frame(s) are in the model's training list"), std::string::npos) << r.output;
+  const eval_test::CommandResult other =
+      runPadepth(evalArgs(models().room_trained_on_other_list, scratch("eval_overlap_other.json"), ""));
+  ASSERT_EQ(other.exit_code, 0) << other.output;
+  EXPECT_EQ(other.output.find("warning:"), std::string::npos) << other.output;
+  EXPECT_TRUE(readJson(scratch("eval_overlap_other.json"))["warnings"].empty());
+}
+
 // ---- bad input -------------------------------------------------------------------------------------
 
 /// A copy of the fixture dataset that a test may break.

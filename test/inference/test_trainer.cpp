@@ -215,7 +215,15 @@ TEST_F(TrainerTest, EndToEndLossFallsAndSavedModelMatches) {
   EXPECT_EQ(t["threads"], kThreads);
   EXPECT_EQ(t["dataset"]["train_count"], kTrainFrames);
   EXPECT_EQ(t["dataset"]["val_count"], kFrames - kTrainFrames);
-  EXPECT_EQ(t["dataset"]["train_list"], "train.txt");
+  // Lists by their place in the dataset folder and digest, the folder by its name: no machine path
+  // anywhere in the record, so a shipped contract does not say where it was built.
+  EXPECT_EQ(t["dataset"]["train_list"], "splits/train.txt");
+  EXPECT_EQ(t["dataset"]["val_list"], "splits/val.txt");
+  EXPECT_EQ(t["dataset"]["folder"], fs::path(data_dir_).filename().string());
+  EXPECT_EQ(t["dataset"]["train_list_digest"], frameListDigest(readFrameList(data_dir_ + "/splits/train.txt")));
+  EXPECT_NE(t["dataset"]["train_list_digest"], t["dataset"]["val_list_digest"]);
+  EXPECT_EQ(t.dump().find(fs::absolute(data_dir_).string()), std::string::npos) << t.dump();
+  EXPECT_FALSE(t["dataset"].contains("train_list_path"));
   EXPECT_EQ(t["dataset"]["scenes_in_both"], 0);
   EXPECT_EQ(t["dataset"]["id"], datasetIdFromMeta(readMetaJson(data_dir_ + "/meta.json")));
   EXPECT_EQ(t["validation"]["step"], r.best_step);

@@ -129,8 +129,9 @@ class DatasetSamples : public SampleSource {
 struct TrainingData {
   std::shared_ptr<const SampleSource> train;
   std::shared_ptr<const SampleSource> val;
-  /// Written into the contract's training record as "dataset": folder, id (from meta.json),
-  /// meta.json digest, list paths and frame counts.
+  /// Written into the contract's training record as "dataset": folder name, id (from meta.json),
+  /// meta.json digest, the lists' names inside the dataset folder with their digests (frameListDigest),
+  /// frame counts. No absolute path: a shipped model does not say where it was trained.
   nlohmann::json record = nlohmann::json::object();
 };
 
@@ -140,6 +141,9 @@ struct TrainingData {
 /// an id not in frames.csv, an empty list.
 TrainingData openTrainingData(const std::string& data_dir, const std::string& train_list,
                               const std::string& val_list);
+
+/// "fnv1a64:<hex>" over the ids in list order, one per line: equal digests = the same frame list.
+std::string frameListDigest(const std::vector<std::int64_t>& ids);
 
 /// The id recorded for a dataset: meta.json's "dataset_id" or "id" when present, otherwise
 /// "<preset>-seed<seed>-<digest>" from what meta.json holds (digest = FNV-1a 64 of its canonical dump).
