@@ -36,21 +36,205 @@ NOT_RUN = "*not yet run*"
 TESTSET_TITLE = {"natural_test": "Natural test", "uniform_test": "Uniform test",
                  "restricted_test": "Restricted test"}
 SUBSET_ROLES = {"train": "train", "val": "validation", "test": "test"}
-# The paper's tables could not be read where this was written (no network; the stored copies of the
-# paper hold its abstract and introduction only) and numbers are never quoted from memory, so the
-# paper rows point at the paper's own table instead of holding invented figures.
 FINDINGS_FILE = "findings.md"
-PAPER_CELL = "not quoted: read the paper's Table %d"
-PAPER_CELL_UNNUMBERED = "not quoted: read the paper"
-PAPER_FIGURES_NOTE = (
-    "Paper figures: **none are quoted here.** The paper's tables could not be consulted where this was "
-    "written (no network; the stored copies of the paper hold only its abstract and introduction), and we do "
-    "not quote numbers from memory. The *paper* column gives each claim as the paper's abstract and "
-    "introduction state it; for its figures, read its tables beside ours (Table 1 Natural → Natural / "
-    "Uniform, Table 2 Restricted, Table 3 architectures, as issue 7 numbers them). Absolute errors would not "
-    "be comparable anyway (other data, and about 180 times fewer optimiser steps; see [Discussion](#discussion)): the "
-    "comparison is about direction and rough size. Verdicts compare pooled AbsRel means; the noise band is "
-    "explained under [Discussion](#discussion).\n")
+# ----------------------------------------------------------------------------------------------
+# The paper's figures, transcribed from its tables: Zhao, Kong, Fowlkes, "Camera Pose Matters: Improving
+# Depth Prediction by Mitigating Pose Distribution Bias", CVPR 2021 (Tables 1-4 as the paper numbers them,
+# and the supplement's CPP vs CPP-Clip table). Every entry is one row of the paper as it prints it, three
+# decimals: AbsRel, SqRel, RMSlog, delta1, delta2 (the paper gives no RMSE in metres and no delta3 there).
+# Keys are our method names, so a paper row lines up with ours; the InteriorNet rows (synthetic renders)
+# are the ones set beside our synthetic benchmark, ScanNet and Table 4 (synthetic -> real) where they fit.
+# ----------------------------------------------------------------------------------------------
+PAPER_CITATION = 'Zhao, Kong, Fowlkes, "Camera Pose Matters", CVPR 2021'
+PAPER_KEYS = ("abs_rel", "sq_rel", "rms_log", "delta1", "delta2")
+
+
+def paper_rows(testsets, rows):
+    """rows: method -> one 'AbsRel SqRel RMSlog delta1 delta2' string per test set (the paper's order)."""
+    out = {}
+    for method, per_test in rows.items():
+        out[method] = {}
+        for ts, text in zip(testsets, per_test):
+            vals = [float(x) for x in text.split()]
+            if len(vals) != len(PAPER_KEYS) or len(per_test) != len(testsets):
+                raise ValueError("paper figures of %s: expected %d values per test set" % (method, len(PAPER_KEYS)))
+            out[method][ts] = dict(zip(PAPER_KEYS, vals))
+    return out
+
+
+T1_TESTS = ("natural_test", "uniform_test")
+T2_TESTS = ("restricted_test", "natural_test")
+PAPER = {
+    # Table 1: trained on Natural, tested on Natural and Uniform.
+    "t1": {
+        "InteriorNet": paper_rows(T1_TESTS, {
+            "Vanilla": (".154 .148 .229 .803 .945", ".183 .146 .250 .724 .926"),
+            "+RS": (".192 .203 .267 .726 .918", ".210 .174 .272 .661 .906"),
+            "+CDA": (".142 .137 .222 .825 .950", ".172 .125 .238 .738 .934"),
+            "+PDA": (".138 .123 .207 .834 .957", ".168 .122 .229 .757 .942"),
+            "+Naive": (".132 .145 .219 .835 .944", ".137 .116 .213 .810 .944"),
+            "+CPP": (".108 .120 .199 .872 .958", ".106 .088 .183 .876 .961"),
+            "+Both": (".095 .101 .180 .898 .966", ".091 .069 .161 .903 .973")}),
+        "ScanNet": paper_rows(T1_TESTS, {
+            "Vanilla": (".125 .068 .186 .837 .962", ".177 .121 .265 .711 .928"),
+            "+RS": (".216 .158 .279 .619 .889", ".218 .168 .300 .630 .881"),
+            "+CDA": (".116 .062 .179 .853 .964", ".174 .121 .264 .727 .922"),
+            "+PDA": (".115 .059 .171 .860 .970", ".166 .110 .248 .752 .938"),
+            "+Naive": (".120 .069 .184 .846 .959", ".173 .127 .255 .755 .923"),
+            "+CPP": (".108 .060 .171 .871 .965", ".154 .106 .239 .781 .943"),
+            "+Both": (".102 .052 .160 .882 .973", ".143 .097 .230 .809 .952")}),
+    },
+    # Table 2: trained on Restricted, tested on Restricted and Natural (poses never seen in training).
+    "t2": {
+        "InteriorNet": paper_rows(T2_TESTS, {
+            "Vanilla": (".150 .234 .296 .819 .916", ".265 .368 .412 .538 .767"),
+            "+CPP": (".149 .237 .301 .820 .915", ".264 .350 .397 .548 .782"),
+            "+CDA": (".139 .228 .286 .830 .922", ".227 .279 .336 .637 .845"),
+            "+PDA": (".136 .178 .239 .833 .935", ".237 .266 .295 .652 .878"),
+            "+Both": (".131 .170 .237 .839 .936", ".216 .231 .286 .666 .894")}),
+        "ScanNet": paper_rows(T2_TESTS, {
+            "Vanilla": (".177 .131 .259 .705 .897", ".317 .304 .390 .444 .748"),
+            "+CPP": (".169 .125 .258 .726 .897", ".301 .283 .384 .464 .756"),
+            "+CDA": (".163 .121 .259 .724 .904", ".289 .266 .371 .467 .771"),
+            "+PDA": (".160 .112 .244 .729 .914", ".283 .251 .353 .493 .795"),
+            "+Both": (".155 .108 .228 .731 .918", ".277 .245 .348 .504 .804")}),
+    },
+    # Table 3: state-of-the-art predictors without and with CPP + PDA, trained and tested on Natural;
+    # the paper's Table 3 gives AbsRel only (its intermediate one-technique rows are not transcribed).
+    "t3": {
+        "InteriorNet": {"DORN": {"natural_test": {"abs_rel": .128}},
+                        "DORN + CPP + PDA": {"natural_test": {"abs_rel": .085}},
+                        "VNL": {"natural_test": {"abs_rel": .131}},
+                        "VNL + CPP + PDA": {"natural_test": {"abs_rel": .086}}},
+        "ScanNet": {"DORN": {"natural_test": {"abs_rel": .112}},
+                    "DORN + CPP + PDA": {"natural_test": {"abs_rel": .093}},
+                    "VNL": {"natural_test": {"abs_rel": .115}},
+                    "VNL + CPP + PDA": {"natural_test": {"abs_rel": .095}}},
+    },
+    # Table 4: synthetic to real, trained on InteriorNet Natural, tested on ScanNet Natural / Uniform.
+    "t4": {
+        "InteriorNet → ScanNet": paper_rows(T1_TESTS, {
+            "Vanilla": (".242 .204 .315 .570 .852", ".305 .259 .364 .457 .797"),
+            "CDA": (".246 .205 .321 .568 .843", ".316 .288 .391 .433 .771"),
+            "PDA": (".239 .198 .311 .575 .857", ".298 .252 .359 .461 .804"),
+            "PDA + CPP_pred": (".219 .190 .305 .586 .866", ".273 .231 .346 .548 .835"),
+            "PDA + CPP": (".208 .170 .282 .677 .893", ".245 .228 .315 .620 .858")}),
+    },
+    # Supplement: CPP against CPP-Clip, trained on Natural (AbsRel). Its Vanilla and CPP columns repeat
+    # Table 1, which the selftest uses as a check of the transcription.
+    "supp": {
+        "InteriorNet": {"Vanilla": {"natural_test": {"abs_rel": .154}, "uniform_test": {"abs_rel": .183}},
+                        "CPP-Clip": {"natural_test": {"abs_rel": .109}, "uniform_test": {"abs_rel": .111}},
+                        "+CPP": {"natural_test": {"abs_rel": .108}, "uniform_test": {"abs_rel": .106}}},
+        "ScanNet": {"Vanilla": {"natural_test": {"abs_rel": .125}, "uniform_test": {"abs_rel": .177}},
+                    "CPP-Clip": {"natural_test": {"abs_rel": .110}, "uniform_test": {"abs_rel": .157}},
+                    "+CPP": {"natural_test": {"abs_rel": .108}, "uniform_test": {"abs_rel": .154}}},
+    },
+}
+PAPER_TABLE_NAME = {"t1": "Table 1", "t2": "Table 2", "t3": "Table 3", "t4": "Table 4", "supp": "supplement"}
+
+
+def paper_num(v):
+    """A paper figure as the paper prints it: three decimals, no leading zero (.091)."""
+    s = "%.3f" % v
+    return s[1:] if s.startswith("0.") else s
+
+
+def paper_value(table, dataset, method, testset, key="abs_rel"):
+    return PAPER[table][dataset][method][testset][key]
+
+
+def paper_metric_cells(figures, metrics):
+    """Our columns for one paper row: the paper's figure where it has the metric, else empty."""
+    return [paper_num(figures[k]) if figures and k in figures else "" for k, _, _ in metrics]
+
+
+def paper_method_rows(table, testset, methods, metrics, dataset="InteriorNet"):
+    """The *paper* rows of a method table (our Table 1 or 2 layout: method, seeds, then metrics)."""
+    return [["*paper* " + m, ""] + paper_metric_cells(PAPER[table][dataset][m][testset], metrics)
+            for m in methods if m in PAPER[table][dataset]]
+
+
+def paper_table_caption(table):
+    """The line under a table with *paper* rows: which of the paper's tables and rows they are."""
+    text = {
+        "t1": "%s, Table 1, InteriorNet rows (synthetic renders, the paper's setting nearest ours; trained on its "
+              "Natural split). The paper gives no RMSE or δ<1.25³ there, so those cells are empty." % PAPER_CITATION,
+        "t2": "%s, Table 2, InteriorNet rows (trained on its Restricted split). The paper gives no RMSE or "
+              "δ<1.25³ there, so those cells are empty." % PAPER_CITATION,
+        "t3": "%s, Table 3, InteriorNet: two other predictors (DORN, VNL) without and with CPP + PDA, trained "
+              "and tested on Natural; the paper's Table 3 gives AbsRel only and has no Uniform test (our Table 3 "
+              "tests a compact UNet instead)." % PAPER_CITATION,
+        "t4": "%s, Table 4, synthetic to real (trained on InteriorNet Natural, tested on real ScanNet frames), "
+              "the paper's only CPP_pred figures; its CPP models also use PDA. The paper gives no RMSE there."
+              % PAPER_CITATION,
+    }[table]
+    return "*paper* rows: " + text + "\n"
+
+
+def paper_pair(table, dataset, testset, ref, method, label=lambda m: m):
+    """(ref figure, method figure, 'REF a → METHOD b, +x %') for the paper's AbsRel; x as our verdicts count it."""
+    a, b = paper_value(table, dataset, ref, testset), paper_value(table, dataset, method, testset)
+    return a, b, "%s %s → %s %s, %+.0f %%" % (label(ref), paper_num(a), label(method), paper_num(b),
+                                               100.0 * (b - a) / a)
+
+
+def paper_claim(table, testset, ref, method, expect_lower=True, extra=""):
+    """The summary's *paper* cell: the paper's AbsRel of ref -> method on the test set (InteriorNet,
+    ScanNet in brackets), and whether it shows the claim (method lower than ref, or higher where the claim
+    is that a method helps less)."""
+    def short(m):
+        return m.lstrip("+")
+
+    a, b, text = paper_pair(table, "InteriorNet", testset, ref, method, short)
+    yes = (b < a) if expect_lower else (b > a)
+    s = "%s: %s AbsRel %s (%s, InteriorNet" % ("yes" if yes else "no", TESTSET_TITLE[testset].split()[0], text,
+                                               PAPER_TABLE_NAME[table])
+    if "ScanNet" in PAPER[table]:
+        sa, sb = paper_value(table, "ScanNet", ref, testset), paper_value(table, "ScanNet", method, testset)
+        s += "; ScanNet %s → %s" % (paper_num(sa), paper_num(sb))
+    return s + extra + ")"
+
+
+def paper_claim_architectures():
+    parts, scan = [], []
+    for arch in ("DORN", "VNL"):
+        a = paper_value("t3", "InteriorNet", arch, "natural_test")
+        b = paper_value("t3", "InteriorNet", arch + " + CPP + PDA", "natural_test")
+        parts.append("%s %s → %s, %+.0f %%" % (arch, paper_num(a), paper_num(b), 100.0 * (b - a) / a))
+        scan.append("%s → %s" % (paper_num(paper_value("t3", "ScanNet", arch, "natural_test")),
+                                 paper_num(paper_value("t3", "ScanNet", arch + " + CPP + PDA", "natural_test"))))
+    ok = all(paper_value("t3", d, a + " + CPP + PDA", "natural_test") < paper_value("t3", d, a, "natural_test")
+             for d in ("InteriorNet", "ScanNet") for a in ("DORN", "VNL"))
+    return "%s: Natural AbsRel, adding CPP + PDA: %s (Table 3, InteriorNet; ScanNet %s; the paper tests these on Natural only)" % (
+        "yes" if ok else "no", "; ".join(parts), ", ".join(scan))
+
+
+def paper_claim_predicted_pose():
+    a, b, text = paper_pair("t4", "InteriorNet → ScanNet", "uniform_test", "Vanilla", "PDA + CPP_pred")
+    return "%s: Uniform AbsRel %s (Table 4, InteriorNet → ScanNet; its model also has PDA, which alone gives %s)" % (
+        "yes" if b < a else "no", text, paper_num(paper_value("t4", "InteriorNet → ScanNet", "PDA", "uniform_test")))
+
+
+PAPER_NO_ROW = "not in the paper's Tables 1–4"
+
+
+def paper_figures_note(cfg):
+    """The summary's opening paragraph: where the paper figures come from and how the settings differ."""
+    g = cfg.get
+    return (
+        "Paper figures: the *paper* column and the *paper* rows of the tables quote %s, Tables 1–4 as the paper "
+        "numbers them (transcribed into `scripts/paper_results.py`). Beside our synthetic benchmark stand the "
+        "paper's InteriorNet rows (synthetic renders, like ours), its ScanNet figures in brackets, and its "
+        "synthetic → real Table 4 (InteriorNet → ScanNet) for the predicted pose; the paper's Table 3 compares "
+        "other predictors (DORN, VNL) than ours. The settings differ: the paper trains on InteriorNet / ScanNet, "
+        "10,800 training images at 240 x 320 px, on a GPU, to convergence (200 epochs in the authors' code); we train on generated "
+        "rooms at %s x %s px for %s optimiser steps on a CPU, small UNets (base width %s). Absolute errors are "
+        "therefore not comparable, only the direction and rough size of each effect. Verdicts compare pooled "
+        "AbsRel means; the noise band is explained under [Discussion](#discussion).\n"
+        % (PAPER_CITATION, g("W", "?"), g("H", "?"), g("STEPS", "?"), g("BASE", "?")))
+
+
 # Facts about the authors' own protocol, from their public code (github.com/yunhan-zhao/CPP: README.md,
 # train.py, training/PDA_training.py, pda_aug.py), for the comparison of training budgets.
 PAPER_PROTOCOL = (
@@ -535,33 +719,34 @@ def cmd_collect(a):
 
     # ---- claims summary ----
     w("## Summary: the paper's claims against ours\n")
-    w(PAPER_FIGURES_NOTE)
+    w(paper_figures_note(cfg))
     claims = [
         ("CPP lowers the error on a test set whose pose distribution differs from training",
-         "yes (abstract: pose encoded as input improves depth on uncommon poses)",
+         paper_claim("t1", "uniform_test", "Vanilla", "+CPP"),
          compare(res, "abs_rel", "+CPP", "Vanilla", table="t1", testset="uniform_test")),
         ("PDA lowers the error on that test set",
-         "yes (abstract: perspective-aware augmentation)",
+         paper_claim("t1", "uniform_test", "Vanilla", "+PDA"),
          compare(res, "abs_rel", "+PDA", "Vanilla", table="t1", testset="uniform_test")),
         ("CPP + PDA together (Both) beat each alone (vs +CPP)",
-         "jointly applying the two improves (abstract)",
+         paper_claim("t1", "uniform_test", "+CPP", "+Both"),
          compare(res, "abs_rel", "+Both", "+CPP", table="t1", testset="uniform_test")),
-        ("Resampling (RS) by pitch helps on the uniform test", PAPER_CELL % 1,
+        ("Resampling (RS) by pitch helps on the uniform test", paper_claim("t1", "uniform_test", "Vanilla", "+RS"),
          compare(res, "abs_rel", "+RS", "Vanilla", table="t1", testset="uniform_test")),
         ("Crop augmentation (CDA) helps less than PDA (CDA vs PDA)",
-         "yes: CDA's crops break the perspective geometry (introduction)",
+         paper_claim("t1", "uniform_test", "+PDA", "+CDA", expect_lower=False),
          compare(res, "abs_rel", "+CDA", "+PDA", table="t1", testset="uniform_test")),
-        ("Naive pose channels help less than CPP (Naive vs CPP)", PAPER_CELL % 1,
+        ("Naive pose channels help less than CPP (Naive vs CPP)",
+         paper_claim("t1", "uniform_test", "+CPP", "+Naive", expect_lower=False),
          compare(res, "abs_rel", "+Naive", "+CPP", table="t1", testset="uniform_test")),
         ("Never-seen poses: Restricted-trained Both beats Vanilla on the Natural test",
-         "yes: 'even never-before-seen camera poses' (abstract)",
+         paper_claim("t2", "natural_test", "Vanilla", "+Both"),
          compare(res, "abs_rel", "+Both", "Vanilla", table="t2", testset="natural_test")),
         ("Another architecture (compact): CPP + PDA beats its vanilla (uniform test)",
-         "yes: 'a range of different predictor architectures' (abstract)",
+         paper_claim_architectures(),
          compare(res, "abs_rel", "Compact +Both", "Compact Vanilla", table="t3", testset="uniform_test")),
         ("The pose alone carries depth: blind model beats the average depth map (natural test)",
-         PAPER_CELL_UNNUMBERED, compare_blind(res, "natural_test")),
-        ("A predicted pose still helps: CPP_pred vs Vanilla (uniform test)", PAPER_CELL_UNNUMBERED,
+         PAPER_NO_ROW, compare_blind(res, "natural_test")),
+        ("A predicted pose still helps: CPP_pred vs Vanilla (uniform test)", paper_claim_predicted_pose(),
          compare_sets(res, "abs_rel", dict(table="pred", testset="uniform_test"),
                       dict(table="t1", method="Vanilla", testset="uniform_test"))),
     ]
@@ -592,12 +777,12 @@ def cmd_collect(a):
     w("\n")
 
     # ---- tables ----
-    def method_table(table, testset, methods, metrics=METRICS, paper=PAPER_CELL_UNNUMBERED):
+    def method_table(table, testset, methods, metrics=METRICS):
         rows = []
         for mth in methods:
             rows.append([mth, res.seeds_cell(table=table, method=mth, testset=testset)] +
                         [res.cell(k, table=table, method=mth, testset=testset) for k, _, _ in metrics])
-        rows.append(["*paper*", ""] + [paper] + [""] * (len(metrics) - 1))
+        rows += paper_method_rows(table, testset, methods, metrics)
         hdr = ["method", "seeds"] + ["%s %s" % (lab, "↑" if up else "↓") for _, lab, up in metrics]
         return md_table(hdr, rows)
 
@@ -607,14 +792,16 @@ def cmd_collect(a):
       "standard deviation over seeds (no ± = one seed).\n")
     for ts in ["natural_test", "uniform_test"]:
         w("**%s**\n\n" % TESTSET_TITLE[ts])
-        w(method_table("t1", ts, t1, paper=PAPER_CELL % 1))
+        w(method_table("t1", ts, t1))
+        w(paper_table_caption("t1"))
         w("\n")
     w("## Table 2: trained on Restricted, tested on Restricted and Natural\n")
     w("Restricted = pitch 85–95 deg, |roll| ≤ 5 deg, height 1.45–1.55 m; the Natural test holds poses "
       "never seen in training.\n")
     for ts in ["restricted_test", "natural_test"]:
         w("**%s**\n\n" % TESTSET_TITLE[ts])
-        w(method_table("t2", ts, ["Vanilla", "+CPP", "+CDA", "+PDA", "+Both"], paper=PAPER_CELL % 2))
+        w(method_table("t2", ts, ["Vanilla", "+CPP", "+CDA", "+PDA", "+Both"]))
+        w(paper_table_caption("t2"))
         w("\n")
     w("## Table 3: a second architecture (compact, depthwise-separable UNet)\n")
     rows = []
@@ -623,9 +810,12 @@ def cmd_collect(a):
         for ts in ["natural_test", "uniform_test"]:
             row += [res.cell(k, table=tab, method=mth, testset=ts) for k, _, _ in SHORT_METRICS]
         rows.append(row)
-    rows.append(["*paper*", "", PAPER_CELL % 3] + [""] * 5)
+    for mth, figs in PAPER["t3"]["InteriorNet"].items():
+        rows.append(["*paper* " + mth, ""] + [c for ts in ["natural_test", "uniform_test"]
+                                              for c in paper_metric_cells(figs.get(ts), SHORT_METRICS)])
     w(md_table(["model", "seeds"] + ["%s %s" % (TESTSET_TITLE[ts].split()[0], lab) for ts in
                                       ["natural_test", "uniform_test"] for _, lab, _ in SHORT_METRICS], rows))
+    w(paper_table_caption("t3"))
     w("\nThe UNet rows repeat Table 1 for comparison (same runs).\n\n")
 
     # ---- blind ----
@@ -641,7 +831,7 @@ def cmd_collect(a):
         for ts in ["natural_test", "uniform_test"]:
             row += [res.cell(k, baseline=base, testset=ts, **kw) for k, _, _ in SHORT_METRICS]
         rows.append(row)
-    rows.append(["*paper*", PAPER_CELL_UNNUMBERED] + [""] * 5)
+    rows.append(["*paper*", PAPER_NO_ROW] + [""] * 5)
     w(md_table(["predictor"] + ["%s %s" % (TESTSET_TITLE[ts].split()[0], lab) for ts in
                                 ["natural_test", "uniform_test"] for _, lab, _ in SHORT_METRICS], rows))
     w("\n")
@@ -701,9 +891,14 @@ def cmd_collect(a):
         for ts in ["natural_test", "uniform_test"]:
             row += [res.cell(k, testset=ts, **kw) for k, _, _ in SHORT_METRICS]
         rows.append(row)
-    rows.append(["*paper*", PAPER_CELL_UNNUMBERED] + [""] * 5)
+    for label, mth in [("Vanilla", "Vanilla"), ("PDA + CPP, true pose", "PDA + CPP"),
+                       ("PDA + CPP_pred, predicted pose", "PDA + CPP_pred")]:
+        figs = PAPER["t4"]["InteriorNet → ScanNet"][mth]
+        rows.append(["*paper* " + label] + [c for ts in ["natural_test", "uniform_test"]
+                                             for c in paper_metric_cells(figs[ts], SHORT_METRICS)])
     w(md_table(["model"] + ["%s %s" % (TESTSET_TITLE[ts].split()[0], lab) for ts in
                             ["natural_test", "uniform_test"] for _, lab, _ in SHORT_METRICS], rows))
+    w(paper_table_caption("t4"))
     perr = []
     for r in res.evals(table="pred"):
         d = res.docs.get(r["name"])
@@ -1151,6 +1346,30 @@ def fake_eval(path, value, baseline=None):
         json.dump(d, f)
 
 
+def table_cells(text, section, subsection, label):
+    """The cells of the markdown table row starting with `label` in the first table after the heading
+    `section` (and the line `subsection`, if given), keyed by the table's header; None if absent."""
+    start = text.find("\n" + section)
+    if start < 0:
+        return None
+    if subsection is not None:
+        start = text.find("\n" + subsection, start)
+        if start < 0:
+            return None
+    header = None
+    for line in text[start:].split("\n")[1:]:
+        if not line.startswith("|"):
+            if header is not None:
+                return None
+            continue
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if header is None:
+            header = cells
+        elif cells[0] == label:
+            return dict(zip(header[1:], cells[1:])) if len(cells) == len(header) else None
+    return None
+
+
 def cmd_selftest(a):
     tmp = tempfile.mkdtemp(prefix="paper_results_selftest_")
     try:
@@ -1176,7 +1395,7 @@ def cmd_selftest(a):
             for r in rows:
                 f.write("\t".join(r) + "\n")
         with open(os.path.join(tmp, "config.txt"), "w") as f:
-            f.write("MODE=full\nSTEPS=10\nBATCH=8\nN_NAT_TRAIN=100\nN_RES_TRAIN=50\n")
+            f.write("MODE=full\nSTEPS=10\nBATCH=8\nN_NAT_TRAIN=100\nN_RES_TRAIN=50\nW=128\nH=96\nBASE=16\n")
         out = os.path.join(tmp, "RESULTS.md")
         os.makedirs(os.path.join(tmp, "assets"))
         with open(os.path.join(tmp, "assets", FINDINGS_FILE), "w") as f:
@@ -1188,7 +1407,34 @@ def cmd_selftest(a):
                   ("single seed without ±", "| +RS | 1/1 | 0.2010 |" in text),
                   ("partial seeds marked", "(1/2 seeds)" in text),
                   ("placeholders", NOT_RUN in text),
-                  ("paper column without invented numbers", (PAPER_CELL % 1) in text),
+                  # The paper's figures sit in the columns of the same metric (AbsRel, SqRel, RMSlog,
+                  # delta1, delta2; empty RMSE and delta3), in the section of the right test set.
+                  ("paper row, Table 1 Uniform +Both", table_cells(text, "## Table 1", "**Uniform test**",
+                                                                   "*paper* +Both")
+                   == {"AbsRel ↓": ".091", "SqRel ↓": ".069", "RMSE ↓": "", "RMSlog ↓": ".161",
+                       "δ<1.25 ↑": ".903", "δ<1.25² ↑": ".973", "δ<1.25³ ↑": "", "seeds": ""}),
+                  ("paper row, Table 1 Natural +Both", (table_cells(text, "## Table 1", "**Natural test**",
+                                                                    "*paper* +Both") or {}).get("AbsRel ↓") == ".095"),
+                  ("paper row, Table 2 Natural Vanilla", (table_cells(text, "## Table 2", "**Natural test**",
+                                                                      "*paper* Vanilla") or {}).get("RMSlog ↓") == ".412"),
+                  ("paper row, Table 2 Restricted +PDA", (table_cells(text, "## Table 2", "**Restricted test**",
+                                                                      "*paper* +PDA") or {}).get("δ<1.25² ↑") == ".935"),
+                  ("paper row, Table 3 DORN on Natural only", table_cells(text, "## Table 3", None, "*paper* DORN")
+                   == {"seeds": "", "Natural AbsRel": ".128", "Natural RMSE": "", "Natural δ<1.25": "",
+                       "Uniform AbsRel": "", "Uniform RMSE": "", "Uniform δ<1.25": ""}),
+                  ("paper row, Table 4 CPP_pred", (table_cells(text, "## CPP_pred", None,
+                                                              "*paper* PDA + CPP_pred, predicted pose") or {})
+                   .get("Uniform δ<1.25") == ".548"),
+                  ("paper rows cited", text.count("*paper* rows: " + PAPER_CITATION) == 6),
+                  ("summary quotes the paper's figure", "| yes: Uniform AbsRel Vanilla .183 → CPP .106, -42 % "
+                                                        "(Table 1, InteriorNet; ScanNet .177 → .154) |" in text),
+                  ("summary says no where the paper's figures do", "| no: Uniform AbsRel Vanilla .183 → RS .210" in text),
+                  ("figures note replaces the old one", "10,800 training images" in text
+                   and "we train on generated rooms at 128 x 96 px for 10 optimiser steps" in text
+                   and "none are quoted" not in text and "not quoted: read" not in text),
+                  ("transcription: supplement repeats Table 1",
+                   all(PAPER["supp"][d][m][ts]["abs_rel"] == PAPER["t1"][d][m][ts]["abs_rel"]
+                       for d in ("InteriorNet", "ScanNet") for m in ("Vanilla", "+CPP") for ts in T1_TESTS)),
                   ("CPP verdict computed", "lower error by" in text),
                   ("hand-written findings included", "hand-written marker 7f3a" in text),
                   ("summary points to the findings", "all trained for the same 10 steps" in text),
