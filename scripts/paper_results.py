@@ -179,10 +179,10 @@ def paper_pair(table, dataset, testset, ref, method, label=lambda m: m):
                                                100.0 * (b - a) / a)
 
 
-def paper_claim(table, testset, ref, method, expect_lower=True, extra=""):
+def paper_claim(table, testset, ref, method, expect_lower=True):
     """The summary's *paper* cell: the paper's AbsRel of ref -> method on the test set (InteriorNet,
-    ScanNet in brackets), and whether it shows the claim (method lower than ref, or higher where the claim
-    is that a method helps less)."""
+    ScanNet in brackets), and whether its InteriorNet figures show the claim (method lower than ref, or
+    higher where the claim is that a method helps less)."""
     def short(m):
         return m.lstrip("+")
 
@@ -193,10 +193,11 @@ def paper_claim(table, testset, ref, method, expect_lower=True, extra=""):
     if "ScanNet" in PAPER[table]:
         sa, sb = paper_value(table, "ScanNet", ref, testset), paper_value(table, "ScanNet", method, testset)
         s += "; ScanNet %s → %s" % (paper_num(sa), paper_num(sb))
-    return s + extra + ")"
+    return s + ")"
 
 
 def paper_claim_architectures():
+    """The summary's *paper* cell for another architecture: the paper's Table 3 (DORN, VNL; Natural test)."""
     parts, scan = [], []
     for arch in ("DORN", "VNL"):
         a = paper_value("t3", "InteriorNet", arch, "natural_test")
@@ -204,16 +205,18 @@ def paper_claim_architectures():
         parts.append("%s %s → %s, %+.0f %%" % (arch, paper_num(a), paper_num(b), 100.0 * (b - a) / a))
         scan.append("%s → %s" % (paper_num(paper_value("t3", "ScanNet", arch, "natural_test")),
                                  paper_num(paper_value("t3", "ScanNet", arch + " + CPP + PDA", "natural_test"))))
-    ok = all(paper_value("t3", d, a + " + CPP + PDA", "natural_test") < paper_value("t3", d, a, "natural_test")
-             for d in ("InteriorNet", "ScanNet") for a in ("DORN", "VNL"))
-    return "%s: Natural AbsRel, adding CPP + PDA: %s (Table 3, InteriorNet; ScanNet %s; the paper tests these on Natural only)" % (
-        "yes" if ok else "no", "; ".join(parts), ", ".join(scan))
+    ok = all(paper_value("t3", "InteriorNet", a + " + CPP + PDA", "natural_test") <
+             paper_value("t3", "InteriorNet", a, "natural_test") for a in ("DORN", "VNL"))
+    return ("%s: Natural AbsRel, adding CPP + PDA: %s (Table 3, InteriorNet; ScanNet %s; the paper tests these "
+            "on Natural only)" % ("yes" if ok else "no", "; ".join(parts), ", ".join(scan)))
 
 
 def paper_claim_predicted_pose():
+    """The summary's *paper* cell for CPP_pred: the paper's only such figures, synthetic to real (Table 4)."""
     a, b, text = paper_pair("t4", "InteriorNet → ScanNet", "uniform_test", "Vanilla", "PDA + CPP_pred")
-    return "%s: Uniform AbsRel %s (Table 4, InteriorNet → ScanNet; its model also has PDA, which alone gives %s)" % (
-        "yes" if b < a else "no", text, paper_num(paper_value("t4", "InteriorNet → ScanNet", "PDA", "uniform_test")))
+    pda = paper_value("t4", "InteriorNet → ScanNet", "PDA", "uniform_test")
+    return ("%s: Uniform AbsRel %s (Table 4, InteriorNet → ScanNet; its model also has PDA, which alone gives %s)"
+            % ("yes" if b < a else "no", text, paper_num(pda)))
 
 
 PAPER_NO_ROW = "not in the paper's Tables 1–4"
@@ -228,8 +231,9 @@ def paper_figures_note(cfg):
         "paper's InteriorNet rows (synthetic renders, like ours), its ScanNet figures in brackets, and its "
         "synthetic → real Table 4 (InteriorNet → ScanNet) for the predicted pose; the paper's Table 3 compares "
         "other predictors (DORN, VNL) than ours. The settings differ: the paper trains on InteriorNet / ScanNet, "
-        "10,800 training images at 240 x 320 px, on a GPU, to convergence (200 epochs in the authors' code); we train on generated "
-        "rooms at %s x %s px for %s optimiser steps on a CPU, small UNets (base width %s). Absolute errors are "
+        "10,800 training images at 240 x 320 px, on a GPU, to convergence (200 epochs in the authors' code); we "
+        "train on generated rooms at %s x %s px for %s optimiser steps on a CPU, small UNets (base width %s). "
+        "Absolute errors are "
         "therefore not comparable, only the direction and rough size of each effect. Verdicts compare pooled "
         "AbsRel means; the noise band is explained under [Discussion](#discussion).\n"
         % (PAPER_CITATION, g("W", "?"), g("H", "?"), g("STEPS", "?"), g("BASE", "?")))
@@ -1402,6 +1406,10 @@ def cmd_selftest(a):
             f.write("## Findings\n\nhand-written marker 7f3a\n")
         cmd_collect(argparse.Namespace(work=tmp, out=out, assets=os.path.join(tmp, "assets"), mode="full"))
         text = open(out).read()
+
+        def cells(section, subsection, label):
+            return table_cells(text, section, subsection, label) or {}
+
         checks = [("Table 1 header", "## Table 1" in text),
                   ("mean ± sd of 3 seeds", "0.1520 ± 0.0010" in text),
                   ("single seed without ±", "| +RS | 1/1 | 0.2010 |" in text),
@@ -1409,26 +1417,25 @@ def cmd_selftest(a):
                   ("placeholders", NOT_RUN in text),
                   # The paper's figures sit in the columns of the same metric (AbsRel, SqRel, RMSlog,
                   # delta1, delta2; empty RMSE and delta3), in the section of the right test set.
-                  ("paper row, Table 1 Uniform +Both", table_cells(text, "## Table 1", "**Uniform test**",
-                                                                   "*paper* +Both")
+                  ("paper row, Table 1 Uniform +Both", cells("## Table 1", "**Uniform test**", "*paper* +Both")
                    == {"AbsRel ↓": ".091", "SqRel ↓": ".069", "RMSE ↓": "", "RMSlog ↓": ".161",
                        "δ<1.25 ↑": ".903", "δ<1.25² ↑": ".973", "δ<1.25³ ↑": "", "seeds": ""}),
-                  ("paper row, Table 1 Natural +Both", (table_cells(text, "## Table 1", "**Natural test**",
-                                                                    "*paper* +Both") or {}).get("AbsRel ↓") == ".095"),
-                  ("paper row, Table 2 Natural Vanilla", (table_cells(text, "## Table 2", "**Natural test**",
-                                                                      "*paper* Vanilla") or {}).get("RMSlog ↓") == ".412"),
-                  ("paper row, Table 2 Restricted +PDA", (table_cells(text, "## Table 2", "**Restricted test**",
-                                                                      "*paper* +PDA") or {}).get("δ<1.25² ↑") == ".935"),
-                  ("paper row, Table 3 DORN on Natural only", table_cells(text, "## Table 3", None, "*paper* DORN")
+                  ("paper row, Table 1 Natural +Both",
+                   cells("## Table 1", "**Natural test**", "*paper* +Both").get("AbsRel ↓") == ".095"),
+                  ("paper row, Table 2 Natural Vanilla",
+                   cells("## Table 2", "**Natural test**", "*paper* Vanilla").get("RMSlog ↓") == ".412"),
+                  ("paper row, Table 2 Restricted +PDA",
+                   cells("## Table 2", "**Restricted test**", "*paper* +PDA").get("δ<1.25² ↑") == ".935"),
+                  ("paper row, Table 3 DORN on Natural only", cells("## Table 3", None, "*paper* DORN")
                    == {"seeds": "", "Natural AbsRel": ".128", "Natural RMSE": "", "Natural δ<1.25": "",
                        "Uniform AbsRel": "", "Uniform RMSE": "", "Uniform δ<1.25": ""}),
-                  ("paper row, Table 4 CPP_pred", (table_cells(text, "## CPP_pred", None,
-                                                              "*paper* PDA + CPP_pred, predicted pose") or {})
+                  ("paper row, Table 4 CPP_pred", cells("## CPP_pred", None, "*paper* PDA + CPP_pred, predicted pose")
                    .get("Uniform δ<1.25") == ".548"),
                   ("paper rows cited", text.count("*paper* rows: " + PAPER_CITATION) == 6),
                   ("summary quotes the paper's figure", "| yes: Uniform AbsRel Vanilla .183 → CPP .106, -42 % "
                                                         "(Table 1, InteriorNet; ScanNet .177 → .154) |" in text),
-                  ("summary says no where the paper's figures do", "| no: Uniform AbsRel Vanilla .183 → RS .210" in text),
+                  ("summary says no where the paper's figures do",
+                   "| no: Uniform AbsRel Vanilla .183 → RS .210" in text),
                   ("figures note replaces the old one", "10,800 training images" in text
                    and "we train on generated rooms at 128 x 96 px for 10 optimiser steps" in text
                    and "none are quoted" not in text and "not quoted: read" not in text),
