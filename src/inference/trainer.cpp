@@ -250,6 +250,15 @@ void checkModule(torch::jit::Module& module, const ModelContract& c, const Train
       throw ModelLoadError("model '" + path + "' is a pose model (contract kind 'pose'); `padepth train` "
                            "trains depth models: use `padepth train-pose` for it");
     }
+    if (c.output_kind != DepthOutputKind::kMetricDepth) {
+      // The trainer's loss is L1 on normalised metric depth: a relative output (depth up to scale, or
+      // disparity up to scale and shift) has no target it could be compared with.
+      throw ModelLoadError("model '" + path + "' outputs " + depthOutputKindName(c.output_kind) +
+                           " (contract output.kind): `padepth train` trains metric depth (L1 on normalised "
+                           "metres), so a relative model cannot be fine-tuned; deploy it with floor alignment "
+                           "(align auto / floor), or fine-tune a metric_depth model (the shipped "
+                           "models/default_*.pt, or one made with --arch)");
+    }
     const PoseEncoding want = trainModeEncoding(o.mode);
     if (c.pose_encoding != want) {
       throw ModelLoadError("model '" + path + "' takes pose encoding '" + poseEncodingName(c.pose_encoding) +
@@ -427,6 +436,8 @@ struct Trainer::Impl {
   void writeCheckpoint(double wall_s);
   void loadCheckpoint();
   void forward(const float* input, int count, float* output);
+  /// module.train(), then (freeze_bn) every BatchNorm layer back to eval mode; returns how many.
+  int trainMode();
   // Data parallel (trainer_distributed.cpp).
   void joinGroup();
   nlohmann::json distributedRecord() const;
@@ -436,6 +447,21 @@ struct Trainer::Impl {
   void reduceSums(double* values, int n, const char* what);
   bool writer() const { return rank == 0; }
 };
+
+int Trainer::Impl::trainMode() {
+  module.train();
+  if (!opt.freeze_bn) return 0;
+  int frozen = 0;
+  for (const torch::jit::NameModule& m : module.named_modules()) {
+    const auto type = m.value.type()->name();
+    if (type && type->name().find("BatchNorm") != std::string::npos) {
+      torch::jit::Module layer = m.value;  // a handle to the same object
+      layer.train(false);
+      ++frozen;
+    }
+  }
+  return frozen;
+}
 
 nlohmann::json Trainer::Impl::fingerprint() const {
   // What must not change between an interrupted run and its resumption for the result to be the one an
@@ -463,6 +489,7 @@ nlohmann::json Trainer::Impl::fingerprint() const {
   // Keys only for settings away from their defaults, so checkpoints of earlier runs still resume.
   if (!schedule.isConstant()) f["lr_schedule"] = schedule.toJson();
   if (aug.photometric.enabled) f["photometric"] = aug.photometric.toJson();
+  if (opt.freeze_bn) f["freeze_bn"] = true;
   if (opt.task == TrainTask::kDepth && aug.depth_range != DepthRange::paper()) {
     f["depth_range"] = {{"min_m", aug.depth_range.min_m}, {"max_m", aug.depth_range.max_m},
                         {"normalisation", depthNormalisationName(aug.depth_range.normalisation)}};
@@ -488,6 +515,7 @@ nlohmann::json Trainer::Impl::record(bool complete, double wall_s) const {
                    : "L1 on (pitch rad, roll rad, height m), mean over outputs and batch"},
       {"photometric", aug.photometric.toJson()},
       {"flip_probability", opt.flip_probability},
+      {"freeze_bn", opt.freeze_bn},
       {"cda", aug.cda},
       {"resampling", static_cast<bool>(rs)},
       {"pda", aug.pda},
@@ -587,7 +615,7 @@ ValResult Trainer::Impl::validate() {
       n += b.count;
     }
   }
-  module.train();
+  trainMode();
   if (dist) {
     double v[6] = {sum, static_cast<double>(pixels), sums[0], sums[1], sums[2], static_cast<double>(n)};
     reduceSums(v, 6, "validation");
@@ -694,7 +722,7 @@ void Trainer::Impl::saveBest(bool complete, double wall_s) {
   const std::string tmp = opt.out + ".tmp";
   module.eval();  // saved in eval mode: loaders use it as is
   saveModelWithContract(module, c, tmp);
-  module.train();
+  trainMode();
   std::error_code ec;
   fs::rename(tmp, opt.out, ec);
   if (ec) throw InputError("cannot write model '" + opt.out + "': " + ec.message());
@@ -968,6 +996,7 @@ Trainer::Trainer(const TrainOptions& options, TrainingData data) : impl_(new Imp
 
   if (s.opt.resume) {
     s.loadCheckpoint();
+    s.trainMode();
     s.joinGroup();
     return;
   }
@@ -1018,6 +1047,7 @@ Trainer::Trainer(const TrainOptions& options, TrainingData data) : impl_(new Imp
   }
   s.adam.reset(new torch::optim::Adam(
       s.params, torch::optim::AdamOptions(s.opt.lr).betas(std::make_tuple(s.opt.beta1, s.opt.beta2))));
+  s.trainMode();
   s.joinGroup();
 }
 
@@ -1032,7 +1062,7 @@ void Trainer::Impl::forward(const float* input, int count, float* output) {
   torch::NoGradGuard no_grad;
   torch::Tensor x = torch::from_blob(const_cast<float*>(input), {count, C, H, W}, kHostFloat).to(device);
   torch::Tensor y = module.forward({x}).toTensor().cpu().contiguous();
-  module.train();
+  trainMode();
   std::memcpy(output, y.data_ptr<float>(), sizeof(float) * static_cast<std::size_t>(y.numel()));
 }
 

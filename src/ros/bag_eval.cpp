@@ -123,7 +123,27 @@ typename Map::iterator nearest(Map& m, const ros::Time& t, double tol) {
   return best;
 }
 
-json contractInfo(const DepthPredictor& p, const FramePipeline& pipe) {
+/// The alignment a model's scored depth goes through (null: none), for metrics.json and report.md.
+json alignmentInfo(FramePipeline& pipe, EvalAlignment oracle) {
+  const DepthOutputKind kind = pipe.predictor().contract().output_kind;
+  if (oracle != EvalAlignment::kNone) {
+    return {{"mode", evalAlignmentName(oracle)},
+            {"description", evalAlignmentDescription(oracle, kind)},
+            {"oracle", true},
+            {"output_kind", depthOutputKindName(kind)}};
+  }
+  if (!pipe.aligning()) return json();
+  return {{"mode", "floor"},
+          {"description", evalAlignmentDescription(EvalAlignment::kFloor, kind) +
+                              "; as the nodelet aligns: the log-scale filter with time constant align_smoothing_s = " +
+                              std::to_string(pipe.config().align_smoothing_s) +
+                              " s, and a refused frame borrows the filtered alignment of a recent one"},
+          {"oracle", false},
+          {"output_kind", depthOutputKindName(kind)},
+          {"align_smoothing_s", pipe.config().align_smoothing_s}};
+}
+
+json contractInfo(const DepthPredictor& p, const FramePipeline& pipe, EvalAlignment oracle) {
   const ModelContract& c = p.contract();
   return {{"architecture", c.architecture},
           {"pose_encoding", poseEncodingName(c.pose_encoding)},
@@ -132,7 +152,7 @@ json contractInfo(const DepthPredictor& p, const FramePipeline& pipe) {
           {"ceiling_m", pipe.ceiling()},
           {"ceiling_overridden", pipe.ceilingOverridden()},
           {"output_kind", depthOutputKindName(c.output_kind)},
-          {"align", pipe.aligning() ? "floor" : "none"},
+          {"align", oracle != EvalAlignment::kNone ? evalAlignmentName(oracle) : pipe.aligning() ? "floor" : "none"},
           {"align_smoothing_s", pipe.config().align_smoothing_s},
           {"training", c.document.contains("training") ? c.document["training"] : json()}};
 }
@@ -286,6 +306,10 @@ BagEvalResult evaluateBag(const BagEvalOptions& o) {
   if (!(o.reorder_window_s >= 0.0 && std::isfinite(o.reorder_window_s))) {
     throw InputError("bag-eval: the reorder window must be finite and >= 0");
   }
+  if (o.oracle == EvalAlignment::kFloor) {
+    throw InputError("bag-eval: the floor alignment runs in the pipeline (pipeline.align floor), not as an oracle");
+  }
+  const bool oracle = o.oracle != EvalAlignment::kNone;
   BagEvalResult result;
   WarningLog warnings(o.warn);
   EvalReport& report = result.report;
@@ -301,10 +325,16 @@ BagEvalResult evaluateBag(const BagEvalOptions& o) {
     cfg.model_path = path;
     cfg.output_resolution = OutputResolution::kInput;  // scored at the ground truth's (= image's) resolution
     cfg.pose.imu_wait_s = 0.0;                          // offline: the IMU data is already there
+    if (oracle) {
+      // The oracle aligns the raw output from the ground truth: the pipeline must not align it first.
+      cfg.align = "none";
+      cfg.allow_unaligned_relative = true;
+    }
     pipes.emplace_back(new FramePipeline(cfg));
     labels.push_back(modelLabel(path, labels));
     result.scores.emplace_back(new ModelScore(labels.back(), path));
-    result.scores.back()->info() = contractInfo(pipes.back()->predictor(), *pipes.back());
+    result.scores.back()->info() = contractInfo(pipes.back()->predictor(), *pipes.back(), o.oracle);
+    result.scores.back()->alignment() = alignmentInfo(*pipes.back(), o.oracle);
   }
   bool need_imu = false, need_tf_for_pose = false;
   for (const auto& p : pipes) {
@@ -454,6 +484,7 @@ BagEvalResult evaluateBag(const BagEvalOptions& o) {
   std::vector<std::map<std::string, std::int64_t>> outcome(pipes.size());
   std::vector<double> predict_ms(pipes.size(), 0.0);
   std::vector<std::int64_t> predicted(pipes.size(), 0);
+  std::vector<std::vector<double>> align_scales(pipes.size());  // per model, of the aligned scored frames
   bool stop = false;
 
   auto processFrame = [&](const ros::Time& stamp, const sensor_msgs::ImageConstPtr& img) {
@@ -596,8 +627,47 @@ BagEvalResult evaluateBag(const BagEvalOptions& o) {
       return;
     }
     for (std::size_t i = 0; i < pipes.size(); ++i) {
-      result.scores[i]->addFrame(gt->header.stamp.toSec(), res[i].depth, gt_m, truth,
-                                 pipes[i]->usesPose() ? &res[i].prior : nullptr);
+      ModelScore& score = *result.scores[i];
+      const PosePriorInfo* prior = pipes[i]->usesPose() ? &res[i].prior : nullptr;
+      const ModelContract& contract = pipes[i]->predictor().contract();
+      const FrameResult& r = res[i];
+      if (oracle) {
+        // The pipeline ran without alignment: its depth is the unaligned copy; the oracle aligns the raw
+        // output from this frame's ground truth (the same code as `padepth eval --align median|lsq`).
+        FrameAlignment fa;
+        const cv::Mat aligned = alignedDepth(r.model_raw, r.geometry, contract, o.oracle, gt_m, CameraPose(),
+                                             FloorAlignmentOptions(), &fa);
+        score.addFrame(gt->header.stamp.toSec(), aligned, gt_m, truth, prior);
+        json aj = {{"refused", fa.refused}};
+        if (fa.refused) {
+          ++outcome[i]["alignment_refused"];
+        } else {
+          aj["scale"] = fa.alignment.scale;
+          aj["shift"] = fa.alignment.shift;
+          align_scales[i].push_back(fa.alignment.scale);
+        }
+        score.addUnalignedFrame(r.depth, gt_m, truth, aj);
+      } else if (pipes[i]->aligning()) {
+        score.addFrame(gt->header.stamp.toSec(), r.depth, gt_m, truth, prior);
+        const cv::Mat plain = alignedDepth(r.model_raw, r.geometry, contract, EvalAlignment::kNone, gt_m,
+                                           CameraPose(), FloorAlignmentOptions(), nullptr);
+        const bool refused = !r.align.fitted && !r.align.held;
+        json aj = {{"refused", refused}, {"fitted", r.align.fitted}, {"held", r.align.held},
+                   {"support", r.align.support}, {"candidates", r.align.candidates}};
+        if (refused) {
+          ++outcome[i]["alignment_refused"];
+        } else {
+          aj["scale"] = r.align.scale;
+          aj["shift"] = r.align.shift;
+          align_scales[i].push_back(r.align.scale);
+        }
+        if (r.align.held) ++outcome[i]["alignment_held"];
+        if (std::isfinite(r.align.frame_scale)) aj["frame_scale"] = r.align.frame_scale;
+        if (!r.align.reason.empty()) aj["reason"] = r.align.reason;
+        score.addUnalignedFrame(plain, gt_m, truth, aj);
+      } else {
+        score.addFrame(gt->header.stamp.toSec(), r.depth, gt_m, truth, prior);
+      }
     }
     ++n_scored;
     if (o.max_frames > 0 && n_scored >= o.max_frames) stop = true;
@@ -779,6 +849,16 @@ BagEvalResult evaluateBag(const BagEvalOptions& o) {
   for (std::size_t i = 0; i < pipes.size(); ++i) {
     ModelScore& s = *result.scores[i];
     for (const auto& kv : outcome[i]) s.counts()[kv.first] = kv.second;
+    if (!s.alignment().is_null()) {
+      std::vector<double>& sc = align_scales[i];
+      json median_scale;
+      if (!sc.empty()) {
+        std::nth_element(sc.begin(), sc.begin() + sc.size() / 2, sc.end());
+        median_scale = sc[sc.size() / 2];
+      }
+      s.alignment()["median_scale"] = median_scale;
+      s.alignment()["frames_refused"] = outcome[i].count("alignment_refused") ? outcome[i]["alignment_refused"] : 0;
+    }
     s.counts()["predict_ms_mean"] = predicted[i] > 0 ? json(predict_ms[i] / predicted[i]) : json();
     if (pipes[i]->needsImu()) {
       const ImuGravityStatus st = pipes[i]->imuStatus();

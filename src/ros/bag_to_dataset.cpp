@@ -139,6 +139,7 @@ BagToDatasetResult bagToDataset(const BagToDatasetOptions& o) {
     throw InputError("--val-fraction and --test-fraction must be >= 0 and add up to less than 1");
   }
   if (o.scene_id < 0) throw InputError("--scene-id must be >= 0");
+  if (o.floor_check_every < 0) throw InputError("--floor-check-every must be >= 1 (0: no floor check)");
   if (o.pose.source == PoseSourceKind::kPredicted) {
     throw InputError("--pose-source predicted cannot label training data (the labels would be the network's own "
                      "guess): use imu, tf or fixed");
@@ -265,6 +266,7 @@ BagToDatasetResult bagToDataset(const BagToDatasetOptions& o) {
     n[k] = 0;
   }
   std::vector<FrameRecord> records;
+  FloorPoseCheckSummary floor_check;
   std::int64_t image_index = 0;
   bool have_kept = false;
   Motion last_kept;
@@ -396,6 +398,9 @@ BagToDatasetResult bagToDataset(const BagToDatasetOptions& o) {
     rec.T_world_cam.linear() = worldFromCameraRotation(0.0, step.pose.pitch, step.pose.roll);
     rec.T_world_cam.translation() = Eigen::Vector3d(0.0, 0.0, step.pose.height);
     writeFrameImages(tmp.string(), rec.id, rgb, depth);
+    if (o.floor_check_every > 0 && static_cast<std::int64_t>(records.size()) % o.floor_check_every == 0) {
+      floor_check.add(checkPoseAgainstFloor(depth, ci.intrinsics, step.pose));
+    }
     records.push_back(rec);
     ++n["frames_written"];
     have_kept = true;
@@ -492,6 +497,14 @@ BagToDatasetResult bagToDataset(const BagToDatasetOptions& o) {
   }
 
   BagToDatasetResult result;
+  if (o.floor_check_every > 0) {
+    result.floor_check = floor_check.toJson(o.floor_check_thresholds);
+    result.floor_check["every"] = o.floor_check_every;
+    result.floor_check_warning = floor_check.warning(o.floor_check_thresholds);
+    if (!result.floor_check_warning.empty()) {
+      warnings.add("floor_check", "floor check: " + result.floor_check_warning);
+    }
+  }
   result.complete = complete;
   result.counts = json(n);
   result.counts["tf_rejected"] = n_tf_rejected;
@@ -549,6 +562,7 @@ BagToDatasetResult bagToDataset(const BagToDatasetOptions& o) {
                {"height_px", height},
                {"counts", result.counts},
                {"warnings", result.warnings}};
+  if (o.floor_check_every > 0) meta["floor_check"] = result.floor_check;
   writeMetaJson((tmp / "meta.json").string(), meta);
 
   // ---- publish: the old folder goes only once the new one is complete ----

@@ -113,6 +113,19 @@ DepthMetricsGroup ModelScore::addFrame(double stamp_s, const cv::Mat& depth, con
   return g;
 }
 
+void ModelScore::addUnalignedFrame(const cv::Mat& depth, const cv::Mat& ground_truth, const CameraPose& true_pose,
+                                   const json& alignment) {
+  DepthMetricsAccumulator one;
+  one.addFrame(depth, ground_truth, true_pose);
+  unaligned_acc_.merge(one);
+  ++unaligned_frames_;
+  if (!records_.empty()) {
+    json& rec = records_.back();
+    rec["alignment"] = alignment;
+    rec["unaligned_metrics"] = depthErrorMetricsToJson(one.result().overall.pooled);
+  }
+}
+
 json ModelScore::poseErrorJson() const {
   if (pose_frames_ == 0) return json();
   const double n = static_cast<double>(pose_frames_);
@@ -149,6 +162,10 @@ json evalReportJson(const EvalReport& r) {
     e["counts"]["frames_scored"] = m->frameCount();
     e["pose_error"] = m->poseErrorJson();
     e["metrics"] = m->result().toJson();
+    if (!m->alignment().is_null()) e["alignment"] = m->alignment();
+    // As `padepth eval`: with an alignment, `metrics` are the aligned figures and an unaligned copy of
+    // the same frames goes under `unaligned`.
+    if (m->hasUnaligned()) e["unaligned"] = {{"metrics", m->unalignedResult().toJson()}};
     e["frames"] = m->frameRecords();
     models.push_back(std::move(e));
   }
@@ -169,6 +186,14 @@ std::string evalSummaryTable(const EvalReport& r) {
     std::snprintf(buf, sizeof(buf), "%-*s  %7s  %8s  %7s  %8s  %6lld\n", static_cast<int>(w), m->label().c_str(),
                   fmt(g.pooled.abs_rel).c_str(), fmt(g.pooled.rmse, 3).c_str(), fmt(g.pooled.delta1).c_str(),
                   fmt(g.coverage, 3).c_str(), static_cast<long long>(g.frames_used));
+    o << buf;
+  }
+  for (const ModelScore* m : r.models) {
+    if (!m->hasUnaligned()) continue;
+    const DepthMetricsGroup g = m->unalignedResult().overall;
+    std::snprintf(buf, sizeof(buf), "%-*s  aligned (%s); without alignment: AbsRel %s, coverage %s\n",
+                  static_cast<int>(w), m->label().c_str(), m->alignment().value("mode", std::string("?")).c_str(),
+                  fmt(g.pooled.abs_rel).c_str(), fmt(g.coverage, 3).c_str());
     o << buf;
   }
   return o.str();
@@ -211,6 +236,37 @@ std::string evalReportMarkdown(const EvalReport& r) {
     o << "| " << r.models[i]->label() << " | " << fmt(m.abs_rel) << " | " << fmt(m.sq_rel) << " | " << fmt(m.rmse)
       << " | " << fmt(m.rms_log) << " | " << fmt(m.delta1) << " | " << fmt(m.delta2) << " | " << fmt(m.delta3)
       << " | " << g.frames_in_per_image_mean << " |\n";
+  }
+  bool any_aligned = false;
+  for (const ModelScore* m : r.models) any_aligned = any_aligned || !m->alignment().is_null();
+  if (any_aligned) {
+    o << "\n## Alignment\n\n";
+    for (const ModelScore* m : r.models) {
+      if (m->alignment().is_null()) {
+        o << "- **" << m->label() << "**: none (the model's output as it is)\n";
+        continue;
+      }
+      o << "- **" << m->label() << "**: " << m->alignment().value("mode", std::string("?")) << ": "
+        << m->alignment().value("description", std::string()) << "\n";
+    }
+    bool any_oracle = false;
+    for (const ModelScore* m : r.models) any_oracle = any_oracle || m->alignment().value("oracle", false);
+    if (any_oracle) {
+      o << "\nmedian and lsq are oracle alignments: fitted per frame to that frame's ground truth, they report "
+           "structure error only (the scale error is removed by the ground truth, which a robot does not have); "
+           "floor uses only the pose prior and is a deployment figure.\n";
+    }
+    o << "\nThe tables above are the aligned figures; the same frames without alignment:\n\n"
+      << "| model | AbsRel | SqRel (m) | RMSE (m) | RMSlog | delta1 | delta2 | delta3 | coverage |\n"
+      << "|---|---|---|---|---|---|---|---|---|\n";
+    for (const ModelScore* m : r.models) {
+      if (!m->hasUnaligned()) continue;
+      const DepthMetricsGroup g = m->unalignedResult().overall;
+      const DepthErrorMetrics& x = g.pooled;
+      o << "| " << m->label() << " | " << fmt(x.abs_rel) << " | " << fmt(x.sq_rel) << " | " << fmt(x.rmse) << " | "
+        << fmt(x.rms_log) << " | " << fmt(x.delta1) << " | " << fmt(x.delta2) << " | " << fmt(x.delta3) << " | "
+        << fmt(g.coverage) << " |\n";
+    }
   }
   o << "\n## Models\n\n";
   for (const ModelScore* m : r.models) {

@@ -145,7 +145,7 @@ FramePipeline::FramePipeline(const FramePipelineConfig& config) : config_(config
   } else if (config_.align == "auto" || config_.align.empty()) {
     aligning_ = contract.isRelative();
   } else if (config_.align == "none") {
-    if (contract.isRelative()) {
+    if (contract.isRelative() && !config_.allow_unaligned_relative) {
       throw InputError("model '" + config_.model_path + "' outputs " + depthOutputKindName(contract.output_kind) +
                        " (no metric scale): align none cannot give metres; use align auto or floor with a pose "
                        "source (imu, tf, fixed or predicted) for its floor prior");
@@ -551,6 +551,8 @@ FrameResult FramePipeline::process(const FrameInput& in, const TfLookup* tf, boo
   r.predict_ms = msSince(t_predict);
   r.depth = pred.depth;
   r.intrinsics = pred.intrinsics;
+  r.model_raw = pred.model_raw;
+  r.geometry = pred.geometry;
   r.prior.outside_room = pred.pose_outside_room;
   r.outcome = FrameOutcome::kDepth;
 

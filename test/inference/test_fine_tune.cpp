@@ -6,11 +6,13 @@
 #include <stdlib.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <string>
 #include <vector>
 
+#include "../common/shell_command.h"
 #include "pose_aware_depth/core/dataset_io.h"
 #include "pose_aware_depth/core/error.h"
 #include "pose_aware_depth/core/pose_presets.h"
@@ -60,6 +62,7 @@ class FineTuneTest : public ::testing::Test {
     writeFrameList(data_ + "/splits/val.txt", val);
   }
   static void TearDownTestSuite() {
+    if (std::getenv("PADEPTH_KEEP_TEST_FILES")) return;  // e.g. to try `padepth train` flags on the data
     std::error_code ec;
     fs::remove_all(root_, ec);
   }
@@ -142,6 +145,30 @@ TEST_F(FineTuneTest, AParentWhoseContractDoesNotFitIsRefused) {
                                data_, "splits/train.txt", "splits/val.txt"),
                InputError);
   EXPECT_FALSE(fs::exists(root_ + "/bad.pt"));
+}
+
+TEST_F(FineTuneTest, ARelativeModelIsRefused) {
+  // The shipped RGB-only model wrapped as relative_depth (weights unchanged): the trainer's loss is on
+  // metric depth, so fine-tuning it is refused before any step, naming the file, the kind and the fix.
+  const std::string wrapped = root_ + "/wrapped_relative.pt";
+  const test_shell::CommandResult w = test_shell::runCommand(
+      "/usr/bin/python3 " + test_shell::quote(std::string(PADEPTH_SOURCE_DIR) + "/scripts/wrap_model.py") +
+          " --model " + test_shell::quote(kShippedVanilla) + " --out " + test_shell::quote(wrapped) +
+          " --output relative_depth --width 160 --height 120",
+      root_ + "/wrap.log");
+  ASSERT_EQ(w.exit_code, 0) << w.output;
+  try {
+    trainFromFolder(options(wrapped, TrainMode::kVanilla, "relative_out.pt"), data_, "splits/train.txt",
+                    "splits/val.txt");
+    ADD_FAILURE() << "a relative_depth parent was accepted";
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("wrapped_relative.pt"), std::string::npos) << m;
+    EXPECT_NE(m.find("relative_depth"), std::string::npos) << m;
+    EXPECT_NE(m.find("metric_depth"), std::string::npos) << m;
+    EXPECT_NE(m.find("floor alignment"), std::string::npos) << m;
+  }
+  EXPECT_FALSE(fs::exists(root_ + "/relative_out.pt"));
 }
 
 }  // namespace

@@ -182,6 +182,11 @@ struct TrainOptions {
   int workers = 2;             ///< data pipeline threads, >= 1
   int queue_batches = 4;       ///< batches prepared ahead at most, >= 1
   double flip_probability = 0.5;
+  /// BatchNorm layers stay in eval mode while training: they normalise with the parent's running
+  /// statistics and never update them, while their affine weights and every other layer train.
+  /// For fine-tuning (--init) on few frames or small batches, where batch statistics are noisy and
+  /// the running statistics would drift to them (README, fine-tuning). No effect on GroupNorm models.
+  bool freeze_bn = false;
   double pda_scale = 0.1;      ///< PDA half range s, rad (angles uniform in [-s, s])
   bool pose_pda = false;       ///< pose task: use PDA (joint) as well; depth: decided by the mode
   std::int64_t max_steps = 0;  ///< stop after this many optimiser steps in all (0: no limit)

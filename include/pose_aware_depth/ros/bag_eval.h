@@ -32,6 +32,7 @@
 #include <opencv2/core.hpp>
 #include <sensor_msgs/Image.h>
 
+#include "pose_aware_depth/inference/dataset_evaluation.h"
 #include "pose_aware_depth/ros/conversions.h"
 #include "pose_aware_depth/ros/eval_report.h"
 #include "pose_aware_depth/ros/frame_pipeline.h"
@@ -57,6 +58,14 @@ struct BagEvalOptions {
   std::string bag_path;
   std::vector<std::string> model_paths;  ///< one FramePipeline each (config.model_path is replaced)
   FramePipelineConfig pipeline;          ///< pose policy, IMU filter, ceiling override, pose model
+  /// kMedian / kLeastSquares: every model's raw output is aligned per frame from the ground truth (the
+  /// per-image oracle alignments of `padepth eval`, alignedDepth: structure error only, never a
+  /// deployment figure); the pipeline then runs without its floor alignment (pipeline.align is
+  /// ignored). kNone: the pipeline's own alignment (pipeline.align: auto | none | floor, with its
+  /// temporal filter). kFloor is not taken here: use pipeline.align = "floor".
+  /// Whenever a model's scored depth is aligned (either way), an unaligned copy of its metrics is kept
+  /// (metrics.json: models[i].unaligned.metrics).
+  EvalAlignment oracle = EvalAlignment::kNone;
   BagEvalTopics topics;
   std::string true_gravity_frame = "odom";
   std::string true_floor_frame = "base_footprint";

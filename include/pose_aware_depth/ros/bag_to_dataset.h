@@ -27,6 +27,12 @@
 // split into contiguous blocks of time (train first, then val, then test) so neighbouring frames do
 // not straddle train and test.
 //
+// Floor check (floor_check_every > 0, `--floor-check`): on every floor_check_every-th written frame
+// the core floor estimator runs on the frame's depth, guided by the prior's up, and the prior's pitch,
+// roll and height are compared with the floor's (checkPoseAgainstFloor). A wrong IMU mounting tf or a
+// wrong camera height shows up as a systematic disagreement (warning, naming the cause); frames where
+// no floor is in view are counted, never an error. The check labels nothing: the rows keep the prior.
+//
 // Nothing is written half: the folder is built under a temporary name beside `out_dir` and renamed
 // at the end; on any error the temporary folder is removed and `out_dir` is left as it was.
 #include <cstdint>
@@ -36,6 +42,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "pose_aware_depth/core/floor_pose_check.h"
 #include "pose_aware_depth/ros/bag_eval.h"
 #include "pose_aware_depth/ros/frame_pipeline.h"
 
@@ -56,6 +63,12 @@ struct BagToDatasetOptions {
   int scene_id = 0;                  ///< scene_id of every row
   double val_fraction = 0.1;         ///< contiguous blocks: train, then val, then test
   double test_fraction = 0.1;
+  /// Floor check (floor_pose_check.h): every floor_check_every-th written frame, the prior is compared
+  /// with the floor the frame's own depth shows (pitch, roll, height); the summary goes into
+  /// meta.json ("floor_check") and a systematic disagreement into the warnings, naming the likely
+  /// cause (IMU mounting, camera height). 0: off.
+  std::int64_t floor_check_every = 0;
+  FloorPoseCheckThresholds floor_check_thresholds;
   std::string temp_dir;              ///< for a reindexed copy of a truncated bag
   std::function<void(const std::string&)> warn;  ///< each warning as it happens
 };
@@ -65,6 +78,9 @@ struct BagToDatasetResult {
   nlohmann::json counts;             ///< every counter (also in meta.json)
   std::vector<std::string> warnings; ///< first occurrence of each kind, with repeat counts
   bool complete = true;              ///< false: reading stopped early (damaged bag)
+  /// FloorPoseCheckSummary::toJson of the floor check (null when off), as in meta.json.
+  nlohmann::json floor_check;
+  std::string floor_check_warning;   ///< empty: the prior agrees with the depth (or the check is off)
 };
 
 /// Converts the bag. InputError (naming the bag, topic or flag and the fix) for a bag that cannot be

@@ -38,6 +38,18 @@ class ModelScore {
   DepthMetricsGroup addFrame(double stamp_s, const cv::Mat& depth, const cv::Mat& ground_truth,
                              const CameraPose& true_pose, const PosePriorInfo* prior);
 
+  /// When the scored depth was aligned (floor, or an oracle alignment from ground truth): the same
+  /// frame without alignment, for the report's `unaligned` copy. Call after addFrame, same arguments
+  /// but the unaligned depth; alignment: {"scale", "shift", "refused", ...} of that frame, added to its
+  /// record. Throws InputError as addFrame.
+  void addUnalignedFrame(const cv::Mat& depth, const cv::Mat& ground_truth, const CameraPose& true_pose,
+                         const nlohmann::json& alignment);
+  /// The alignment the scored depth went through: {"mode", "description", ...} (null: none).
+  nlohmann::json& alignment() { return alignment_; }
+  const nlohmann::json& alignment() const { return alignment_; }
+  bool hasUnaligned() const { return unaligned_frames_ > 0; }
+  DepthMetricsResult unalignedResult() const { return unaligned_acc_.result(); }
+
   std::int64_t frameCount() const { return frames_; }
   DepthMetricsResult result() const { return acc_.result(); }
   /// Per-frame records: {"stamp", "true_pose", "prior", "metrics", "valid_pixels", "coverage", "skipped"}.
@@ -53,6 +65,9 @@ class ModelScore {
   nlohmann::json info_ = nlohmann::json::object();
   nlohmann::json counts_ = nlohmann::json::object();
   DepthMetricsAccumulator acc_;
+  DepthMetricsAccumulator unaligned_acc_;
+  std::int64_t unaligned_frames_ = 0;
+  nlohmann::json alignment_;
   nlohmann::json records_ = nlohmann::json::array();
   std::int64_t frames_ = 0;
   std::int64_t pose_frames_ = 0;

@@ -86,6 +86,10 @@ struct FramePipelineConfig {
   double align_smoothing_s = 1.0;  ///< time constant of the log-scale filter, s (0: none)
   /// Real ceiling height above the floor, m, for aligning on ceiling pixels too; <= 0: floor only.
   double align_ceiling_m = 0.0;
+  /// Offline scoring only (`padepth bag-eval --align median|lsq`): accept align "none" for a relative
+  /// model, whose depth is then the unaligned 1 / raw or raw (meaningless until the caller aligns
+  /// FrameResult::model_raw, e.g. with an oracle alignment from ground truth). Never for the nodelet.
+  bool allow_unaligned_relative = false;
   PosePolicy pose;
   ImuGravityEstimatorParams imu;
 };
@@ -165,6 +169,11 @@ struct FrameResult {
   double predict_ms = 0.0;      ///< time spent in the predictor (preprocessing, forward, resize back)
   double cpp_ms = 0.0;          ///< time spent on the published CPP map
   FrameAlignmentInfo align;     ///< floor alignment of this frame (align.active false: none)
+  /// The network's output at the model's size in the contract's output kind (kDepth only; before
+  /// any alignment), and where the input landed in it: what an evaluation re-aligns or scores
+  /// unaligned (dataset_evaluation.h, alignedDepth).
+  cv::Mat model_raw;
+  ModelGeometry geometry;
 };
 
 /// The pose part of one frame (FramePoseSource::estimate).

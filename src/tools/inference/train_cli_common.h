@@ -56,6 +56,9 @@ inline void addCommonFlags(cli::ArgParser& p) {
       .flag("resume", "continue from MODEL.pt.ckpt (same flags and data; --epochs / --max-steps may grow)")
       .option("pda-scale", "RAD", "PDA rotation half range s: angles uniform in [-s, s] rad", "0.1")
       .option("flip-prob", "P", "probability of the random horizontal flip", "0.5")
+      .flag("freeze-bn", "keep BatchNorm layers in eval mode (the parent's running statistics, never updated; "
+                         "their affine weights still train): for fine-tuning with --init on small batches "
+                         "(README, fine-tuning)")
       .option("max-steps", "N", "stop after N optimiser steps in all (0: no limit)", "0")
       .option("val-every", "N", "validate every N steps (0: after every epoch)", "0")
       .option("python", "EXE", "interpreter for scripts/make_models.py (with --arch)", "/usr/bin/python3")
@@ -114,6 +117,7 @@ inline TrainOptions commonOptions(const cli::ArgParser& p) {
   o.resume = p.on("resume");
   o.pda_scale = p.num("pda-scale");
   if (o.pda_scale < 0 || o.pda_scale > 0.7853981633974483) throw cli::UsageError("--pda-scale must be in [0, pi/4]");
+  o.freeze_bn = p.on("freeze-bn");
   o.flip_probability = p.num("flip-prob");
   if (o.flip_probability < 0 || o.flip_probability > 1) throw cli::UsageError("--flip-prob must be in [0, 1]");
   o.max_steps = p.integer64("max-steps");

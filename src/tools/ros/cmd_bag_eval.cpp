@@ -47,10 +47,14 @@ int runBagEval(const std::vector<std::string>& raw_args) {
               "", true)
       .option("report", "DIR", "output folder (created): metrics.json, report.md, breakdown.png", "", true);
   bag_flags::addPoseFlags(p, /*with_pose_model=*/true);
-  p.option("align", "auto|none|floor",
-           "floor alignment of the predictions to the pose prior's floor, as the nodelet does it (with its "
-           "temporal filter): auto = floor for relative models, none for metric ones (default: the config's, "
-           "else auto)");
+  p.option("align", "auto|none|median|lsq|floor",
+           "alignment of the predictions before scoring. floor: to the pose prior's floor, as the nodelet does "
+           "it (with its temporal filter; no ground truth: a deployment figure); auto = floor for relative "
+           "models, none for metric ones; median / lsq = per-image oracle alignments from the ground truth "
+           "(median scaling; least squares: scale in depth, or scale and shift in disparity for inverse-depth "
+           "models) that measure structure error only, as in `padepth eval`. When aligning, metrics.json's "
+           "models[i].metrics are the aligned figures and models[i].unaligned.metrics the same frames without "
+           "alignment (default: the config's align, else auto)");
   p.option("align-smoothing-s", "S", "time constant of the alignment filter, s (default: the config's, else 1)");
   bag_flags::addTopicFlags(
       p, "ground-truth depth (32FC1 m, NaN invalid; 16UC1 mm; or CompressedImage compressedDepth), registered to "
@@ -66,7 +70,8 @@ int runBagEval(const std::vector<std::string>& raw_args) {
       .option("max-frames", "N", "stop after N scored frames (0: all)", "0")
       .option("write-bag", "OUT.bag", "also write, per model, /bag_eval/<label>/depth/image, depth/camera_info, "
                                       "pose_prior and cpp_map at the image stamps (for rviz: rosbag play --clock "
-                                      "BAG OUT.bag)")
+                                      "BAG OUT.bag); with --align median|lsq the depth written is the unaligned "
+                                      "output (the oracle alignment exists only where ground truth does)")
       .flag("write-bag-inputs", "with --write-bag: also copy the input messages read (a self-contained bag, "
                                 "about twice the size)")
       .option("threads", "N", "LibTorch intra-op threads (0: one per core). Default 1: on a busy 2-core machine 2 "
@@ -80,6 +85,8 @@ int runBagEval(const std::vector<std::string>& raw_args) {
       "same frames). Breakdowns bin by the TRUE pose from the bag's tf chain (gravity from --true-gravity-frame,\n"
       "height from --true-floor-frame), whatever pose the models were given.\n"
       "Scored: ground truth finite and within [1, 10] m; depth outside that range cannot be predicted.\n"
+      "--align median|lsq are oracle alignments from the ground truth, per image: they report structure error\n"
+      "only (never reachable on a robot); --align floor uses only the pose prior: a fair deployment figure.\n"
       "Exit status: 0 when at least one frame was scored (a damaged bag gives partial results, flagged in the\n"
       "report), 1 when nothing could be evaluated (the report still lists why), 2 for bad flags.\n\n"
       "examples:\n"
@@ -95,9 +102,13 @@ int runBagEval(const std::vector<std::string>& raw_args) {
   bag_flags::applyPoseFlags(p, &c, /*with_pose_model=*/true);
   o.topics = bag_flags::topics(p);
   if (p.isSet("align")) {
-    c.align = p.str("align");
-    if (c.align != "auto" && c.align != "none" && c.align != "floor") {
-      throw cli::UsageError("--align must be auto, none or floor for bag-eval, got '" + c.align + "'");
+    const std::string a = p.str("align");
+    if (a == "median" || a == "lsq") {
+      o.oracle = parseEvalAlignment(a);
+    } else if (a == "auto" || a == "none" || a == "floor") {
+      c.align = a;
+    } else {
+      throw cli::UsageError("--align must be auto, none, median, lsq or floor, got '" + a + "'");
     }
   }
   if (p.isSet("align-smoothing-s")) {

@@ -36,6 +36,11 @@ int runBagToDataset(const std::vector<std::string>& args) {
       .option("scene-id", "ID", "scene_id of every row (give each bag its own when merging folders)", "0")
       .option("val-fraction", "F", "last-but-one contiguous block of the frames listed in splits/val.txt", "0.1")
       .option("test-fraction", "F", "last contiguous block of the frames listed in splits/test.txt", "0.1")
+      .flag("floor-check", "compare each written frame's pose prior with the floor its depth shows (pitch, roll, "
+                           "height; the core floor estimator) and report the disagreement: median / p90, frames "
+                           "checked, frames without a floor (meta.json: floor_check). A systematic difference "
+                           "(3 deg, 0.1 m) warns and names the likely cause: IMU mounting tf, camera height")
+      .option("floor-check-every", "N", "with --floor-check: check every N-th written frame", "1")
       .flag("quiet", "no warnings on stderr");
   p.epilog(
       "Frames without a pose (the source still waiting), with a stale pose (older than max_pose_age), without\n"
@@ -80,6 +85,12 @@ int runBagToDataset(const std::vector<std::string>& args) {
   if (!(o.val_fraction >= 0 && o.test_fraction >= 0 && o.val_fraction + o.test_fraction < 1)) {
     throw cli::UsageError("--val-fraction and --test-fraction must be >= 0 and add up to less than 1");
   }
+  const std::int64_t check_every = p.integer64("floor-check-every");
+  if (check_every < 1) throw cli::UsageError("--floor-check-every must be >= 1");
+  if (p.isSet("floor-check-every") && !p.on("floor-check")) {
+    throw cli::UsageError("--floor-check-every needs --floor-check");
+  }
+  o.floor_check_every = p.on("floor-check") ? check_every : 0;
   const bool quiet = p.on("quiet");
   o.warn = [&](const std::string& w) {
     if (!quiet) std::cerr << "padepth bag-to-dataset: warning: " << w << "\n";
@@ -102,6 +113,27 @@ int runBagToDataset(const std::vector<std::string>& args) {
               static_cast<long long>(n.at("skipped_bad_depth").get<std::int64_t>()),
               static_cast<long long>(n.at("skipped_bad_camera_info").get<std::int64_t>()),
               static_cast<long long>(n.at("skipped_size_changed").get<std::int64_t>()));
+  if (!r.floor_check.is_null()) {
+    const auto& f = r.floor_check;
+    auto cell = [&](const char* key, const char* unit, int decimals) {
+      if (f[key].is_null()) return std::string("n/a");
+      char buf[96];
+      std::snprintf(buf, sizeof(buf), "%.*f / %.*f %s", decimals, f[key]["median_abs"].get<double>(), decimals,
+                    f[key]["p90_abs"].get<double>(), unit);
+      return std::string(buf);
+    };
+    std::printf("floor check: %lld frames checked, %lld without a floor; prior - depth floor, median / p90 of |diff|: "
+                "pitch %s, roll %s, height %s\n",
+                static_cast<long long>(f["frames_checked"].get<std::int64_t>()),
+                static_cast<long long>(f["frames_without_floor"].get<std::int64_t>()), cell("pitch_deg", "deg", 2).c_str(),
+                cell("roll_deg", "deg", 2).c_str(), cell("height_m", "m", 3).c_str());
+    if (r.floor_check_warning.empty()) {
+      std::printf("floor check: the pose prior agrees with the depth's floor\n");
+    } else {
+      // Also under --quiet: a wrong prior would label every frame wrong.
+      std::printf("floor check: WARNING: %s\n", r.floor_check_warning.c_str());
+    }
+  }
   return 0;
 }
 

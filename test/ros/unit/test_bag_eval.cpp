@@ -265,6 +265,92 @@ TEST(BagEval, FixedAndPredictedPoseSources) {
   EXPECT_EQ(j["pose_source"], "predicted");
 }
 
+// --align median / lsq: the per-image oracle alignments of `padepth eval` (alignedDepth) on the raw
+// output the pipeline produced; metrics are the aligned figures and an unaligned copy of the same
+// frames is kept under `unaligned`, equal to a plain run's metrics.
+TEST(BagEval, OracleAlignmentsKeepAnUnalignedCopy) {
+  const bagtest::SharedBag& s = sharedBag();
+  const std::string model = bagtest::testModel("tiny_cpp.pt");
+  const std::string dir = bagtest::scratchDir() + "/align_median";
+  const CommandResult r = runCommand(bagEval(s.bag, "--model " + model + " --pose-source tf --align median --report " + dir));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("without alignment: AbsRel"), std::string::npos) << r.output;
+  const json j = readJson(dir + "/metrics.json");
+  ASSERT_EQ(j["models"].size(), 1u);
+  const json& m = j["models"][0];
+  ASSERT_TRUE(m.contains("unaligned")) << m.dump().substr(0, 400);
+  const double aligned = m["metrics"]["pooled"]["abs_rel"].get<double>();
+  const double unaligned = m["unaligned"]["metrics"]["pooled"]["abs_rel"].get<double>();
+  std::printf("bag-eval tiny_cpp: AbsRel %.4f unaligned, %.4f median-aligned (median scale %.3f)\n", unaligned,
+              aligned, m["alignment"]["median_scale"].get<double>());
+  EXPECT_LE(aligned, unaligned);
+  EXPECT_EQ(m["alignment"]["mode"], "median");
+  EXPECT_TRUE(m["alignment"]["oracle"].get<bool>());
+  EXPECT_NE(m["alignment"]["description"].get<std::string>().find("oracle"), std::string::npos);
+  EXPECT_EQ(m["model"]["align"], "median");
+  EXPECT_EQ(m["alignment"]["frames_refused"].get<int>(), 0);
+  EXPECT_EQ(m["metrics"]["frames_used"].get<int>(), 45);
+  EXPECT_EQ(m["unaligned"]["metrics"]["frames_used"].get<int>(), 45);
+  ASSERT_EQ(m["frames"].size(), 45u);
+  EXPECT_GT(m["frames"][0]["alignment"]["scale"].get<double>(), 0.0);
+  EXPECT_FALSE(m["frames"][0]["alignment"]["refused"].get<bool>());
+  std::ifstream md(dir + "/report.md");
+  const std::string report((std::istreambuf_iterator<char>(md)), std::istreambuf_iterator<char>());
+  EXPECT_NE(report.find("## Alignment"), std::string::npos);
+  EXPECT_NE(report.find("structure error only"), std::string::npos);
+
+  // The unaligned copy is what a run without alignment scores: the same pipeline output.
+  const json plain = evaluate(options(s.bag, {model}, PoseSourceKind::kTf), dir + "_plain")["models"][0];
+  EXPECT_FALSE(plain.contains("unaligned"));
+  EXPECT_TRUE(plain["alignment"].is_null() || !plain.contains("alignment"));
+  for (const char* k : kMetrics) {
+    EXPECT_DOUBLE_EQ(m["unaligned"]["metrics"]["pooled"][k].get<double>(), plain["metrics"]["pooled"][k].get<double>())
+        << k;
+  }
+
+  // lsq, in-process, on the metric model and on a relative one: the pipeline hands the oracle the raw
+  // output of a relative model too (without an oracle, align none refuses such a model).
+  BagEvalOptions o = options(s.bag, {model, bagtest::testModel("floor_relative.pt")}, PoseSourceKind::kTf);
+  o.oracle = EvalAlignment::kLeastSquares;
+  const json lsq = evaluate(o, dir + "_lsq");
+  ASSERT_EQ(lsq["models"].size(), 2u);
+  for (const json& x : lsq["models"]) {
+    EXPECT_EQ(x["alignment"]["mode"], "lsq");
+    const double a = x["metrics"]["pooled"]["abs_rel"].get<double>();
+    const double u = x["unaligned"]["metrics"]["pooled"]["abs_rel"].get<double>();
+    std::printf("bag-eval %s: AbsRel %.4f unaligned, %.4f lsq-aligned\n", x["label"].get<std::string>().c_str(), u, a);
+    EXPECT_LT(a, u) << x["label"];
+  }
+  EXPECT_NE(lsq["models"][1]["alignment"]["description"].get<std::string>().find("scale and shift in inverse depth"),
+            std::string::npos);
+  BagEvalOptions refused = options(s.bag, {bagtest::testModel("floor_relative.pt")}, PoseSourceKind::kTf);
+  refused.pipeline.align = "none";
+  EXPECT_NE(errorOf(refused).find("align none cannot give metres"), std::string::npos);
+  // kFloor is the pipeline's alignment, not an oracle.
+  BagEvalOptions floor_oracle = options(s.bag, {model}, PoseSourceKind::kTf);
+  floor_oracle.oracle = EvalAlignment::kFloor;
+  EXPECT_NE(errorOf(floor_oracle).find("pipeline.align floor"), std::string::npos);
+
+  // A bad value is a usage error naming the accepted ones.
+  const CommandResult bad = runCommand(bagEval(s.bag, "--model " + model + " --align mean --report " + dir + "_bad"));
+  EXPECT_EQ(bad.exit_code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("auto, none, median, lsq or floor"), std::string::npos) << bad.output;
+}
+
+// --align floor through the pipeline (with its temporal filter) also keeps the unaligned copy.
+TEST(BagEval, FloorAlignmentKeepsAnUnalignedCopy) {
+  const bagtest::SharedBag& s = sharedBag();
+  BagEvalOptions o = options(s.bag, {bagtest::testModel("floor_relative.pt")}, PoseSourceKind::kTf);
+  const json j = evaluate(o, bagtest::scratchDir() + "/align_floor");  // align auto: floor for a relative model
+  const json& m = j["models"][0];
+  EXPECT_EQ(m["alignment"]["mode"], "floor");
+  EXPECT_FALSE(m["alignment"]["oracle"].get<bool>());
+  ASSERT_TRUE(m.contains("unaligned"));
+  EXPECT_EQ(m["unaligned"]["metrics"]["frames_used"], m["metrics"]["frames_used"]);
+  ASSERT_GT(m["frames"].size(), 0u);
+  EXPECT_TRUE(m["frames"][0]["alignment"].contains("fitted"));
+}
+
 TEST(BagEval, MissingOrWrongInputsAreClearErrors) {
   const bagtest::SharedBag& s = sharedBag();
   const std::string model = bagtest::testModel("tiny_cpp.pt");

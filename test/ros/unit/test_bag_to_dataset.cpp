@@ -208,6 +208,37 @@ TEST(BagToDataset, EveryAndMinimumMotionSelectFrames) {
   EXPECT_EQ(r.frames_written + r.counts["skipped_little_motion"].get<std::int64_t>(), 30);
 }
 
+/// Copies a bag, turning the camera_link -> imu_link mounting in /tf_static by `deg` about camera_link's
+/// y axis (REP 103: left; the optical x axis points the other way): the IMU data stays that of the true
+/// mounting, so the IMU prior's pitch is off by about `deg` (a wrong IMU mounting tf).
+void copyWithTurnedImuMount(const std::string& in, const std::string& out, double deg) {
+  rosbag::Bag src(in, rosbag::bagmode::Read), dst(out, rosbag::bagmode::Write);
+  dst.setCompression(rosbag::compression::LZ4);
+  rosbag::View view(src);
+  int turned = 0;
+  for (const rosbag::MessageInstance& m : view) {
+    if (m.getTopic() == sequence_bag::kTfStaticTopic) {
+      tf2_msgs::TFMessage msg = *m.instantiate<tf2_msgs::TFMessage>();
+      for (geometry_msgs::TransformStamped& t : msg.transforms) {
+        if (t.child_frame_id != sequence_bag::kImuFrame) continue;
+        const geometry_msgs::Quaternion& q = t.transform.rotation;
+        const Eigen::Quaterniond turned_q =
+            Eigen::Quaterniond(Eigen::AngleAxisd(deg * kDeg, Eigen::Vector3d::UnitY())) *
+            Eigen::Quaterniond(q.w, q.x, q.y, q.z);
+        t.transform.rotation.w = turned_q.w();
+        t.transform.rotation.x = turned_q.x();
+        t.transform.rotation.y = turned_q.y();
+        t.transform.rotation.z = turned_q.z();
+        ++turned;
+      }
+      dst.write(m.getTopic(), m.getTime(), msg);
+    } else {
+      dst.write(m.getTopic(), m.getTime(), m, m.getConnectionHeader());
+    }
+  }
+  ASSERT_EQ(turned, 1);
+}
+
 // ---- bad bags ------------------------------------------------------------------------------------
 
 /// A hand-written bag: colour (raw or compressed) 64x48 then `small_from` on 32x24, camera_info,
@@ -403,6 +434,72 @@ TEST(BagToDataset, OverwriteReplacesOnlyWhenTheNewFolderIsComplete) {
   o.every = 2;
   EXPECT_EQ(bagToDataset(o).frames_written, 3);
   EXPECT_EQ(DatasetReader(out).size(), 3u);
+}
+
+// The floor check compares the prior with the floor each frame's depth shows: the nodelet's IMU prior
+// on the generated bag agrees; a mounting tf turned by 10 deg and a fixed height 0.5 m too high are
+// named, each with its likely cause.
+TEST(BagToDataset, FloorCheckAgreesWithTheRightPriorAndNamesAWrongOne) {
+  BagToDatasetOptions o = optionsFor(bags().raw, freshOut("b2d_floor_ok"));
+  o.floor_check_every = 1;
+  const BagToDatasetResult ok = bagToDataset(o);
+  const nlohmann::json& f = ok.floor_check;
+  ASSERT_FALSE(f.is_null());
+  std::printf("floor check, right prior: %s\n", f.dump().c_str());
+  EXPECT_EQ(f["frames_checked"].get<int>(), 30);
+  EXPECT_TRUE(ok.floor_check_warning.empty()) << ok.floor_check_warning;
+  EXPECT_TRUE(f["warning"].is_null());
+  EXPECT_EQ(readMetaJson(o.out_dir + "/meta.json")["floor_check"], f);
+  const int with_floor = 30 - f["frames_without_floor"].get<int>();
+  EXPECT_GE(with_floor, 15);
+  EXPECT_LT(std::abs(f["pitch_deg"]["median_signed"].get<double>()), 1.5);
+  EXPECT_LT(f["pitch_deg"]["median_abs"].get<double>(), 2.0);
+  EXPECT_LT(std::abs(f["height_m"]["median_signed"].get<double>()), 0.03);
+
+  // Every 3rd written frame only.
+  o = optionsFor(bags().raw, freshOut("b2d_floor_every"));
+  o.floor_check_every = 3;
+  EXPECT_EQ(bagToDataset(o).floor_check["frames_checked"].get<int>(), 10);
+
+  // A wrong IMU mounting tf: the prior's pitch is off by about 10 deg.
+  const std::string turned = bagtest::scratchDir() + "/b2d_turned_imu.bag";
+  copyWithTurnedImuMount(bags().raw, turned, 10.0);
+  o = optionsFor(turned, freshOut("b2d_floor_turned"));
+  o.floor_check_every = 1;
+  const BagToDatasetResult bad_mount = bagToDataset(o);
+  std::printf("floor check, IMU mount turned 10 deg: %s\n", bad_mount.floor_check.dump().c_str());
+  EXPECT_NEAR(std::abs(bad_mount.floor_check["pitch_deg"]["median_signed"].get<double>()), 10.0, 2.0);
+  EXPECT_NE(bad_mount.floor_check_warning.find("pitch is off by"), std::string::npos) << bad_mount.floor_check_warning;
+  EXPECT_NE(bad_mount.floor_check_warning.find("IMU mounting"), std::string::npos) << bad_mount.floor_check_warning;
+  EXPECT_EQ(bad_mount.floor_check_warning.find("camera height"), std::string::npos) << bad_mount.floor_check_warning;
+  bool listed = false;
+  for (const std::string& w : bad_mount.warnings) listed = listed || w.rfind("floor check: ", 0) == 0;
+  EXPECT_TRUE(listed);
+  // The command line says it on stdout, also under --quiet.
+  const std::string cli = bagtest::padepth() + " bag-to-dataset --quiet --bag " + turned + " --out ";
+  const bagtest::CommandResult run = bagtest::runCommand(cli + freshOut("b2d_floor_cli") + " --floor-check");
+  EXPECT_EQ(run.exit_code, 0) << run.output;
+  EXPECT_NE(run.output.find("floor check: WARNING: the prior's pitch is off by"), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("frames checked"), std::string::npos) << run.output;
+  EXPECT_EQ(bagtest::runCommand(cli + freshOut("b2d_floor_cli2") + " --floor-check-every 2").exit_code, 2);
+
+  // A wrong camera height (height source fixed, 0.5 m above the walk's mean height).
+  double mean_height = 0.0;
+  const DatasetReader truth(bags().dataset);
+  for (const FrameRecord& rec : truth.records()) mean_height += rec.pose.height / truth.size();
+  o = optionsFor(bags().raw, freshOut("b2d_floor_height"));
+  o.floor_check_every = 1;
+  o.pose.height_source = HeightSourceKind::kFixed;
+  o.pose.fixed.height = mean_height + 0.5;
+  const BagToDatasetResult bad_height = bagToDataset(o);
+  std::printf("floor check, fixed height %.2f m: %s\n", o.pose.fixed.height, bad_height.floor_check.dump().c_str());
+  EXPECT_NE(bad_height.floor_check_warning.find("camera height"), std::string::npos) << bad_height.floor_check_warning;
+  EXPECT_EQ(bad_height.floor_check_warning.find("pitch is off"), std::string::npos) << bad_height.floor_check_warning;
+  EXPECT_NEAR(bad_height.floor_check["height_m"]["median_signed"].get<double>(), 0.5, 0.1);
+
+  // Bad value.
+  o.floor_check_every = -1;
+  EXPECT_NE(errorOf(o).find("--floor-check-every"), std::string::npos);
 }
 
 }  // namespace

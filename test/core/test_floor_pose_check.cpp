@@ -1,0 +1,128 @@
+// A pose prior against its depth's floor (floor_pose_check.h) on generated frames whose true pose is
+// known: the true prior agrees, offsets in pitch, roll and height are measured and named, frames
+// without a floor are counted, bad input is an error.
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "pose_aware_depth/core/camera_pose.h"
+#include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/floor_pose_check.h"
+#include "pose_aware_depth/core/render.h"
+#include "pose_aware_depth/core/scene.h"
+
+namespace pad = pose_aware_depth;
+
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+struct View {
+  cv::Mat depth;
+  pad::CameraIntrinsics k;
+  pad::CameraPose truth;
+};
+
+/// Eight views of one furnished room from its free space, pitch 55 .. 90 deg, roll -12 .. 12 deg,
+/// heights 0.9 .. 1.6 m: each sees the floor.
+std::vector<View> views() {
+  static const std::vector<View> v = [] {
+    std::vector<View> out;
+    const pad::CameraIntrinsics k = pad::CameraIntrinsics::centred(128, 96, 110.0);
+    const pad::Scene scene = pad::makeScene(5, 0);
+    const Eigen::AlignedBox3d b = pad::sceneFreeBounds(scene);
+    for (int i = 0; i < 8; ++i) {
+      const double pitch = (55.0 + 5.0 * i) * kDeg, roll = (-12.0 + 3.0 * i) * kDeg, h = 0.9 + 0.1 * i;
+      Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+      T.linear() = pad::worldFromCameraRotation(0.8 * i, pitch, roll);
+      T.translation() = b.center() + Eigen::Vector3d(0.2 * (i % 3) - 0.2, 0.15 * (i % 2), 0.0);
+      T.translation().z() = h;
+      out.push_back({pad::renderFrame(scene, k, T).depth, k, {pitch, roll, h}});
+    }
+    return out;
+  }();
+  return v;
+}
+
+}  // namespace
+
+TEST(FloorPoseCheck, TheTruePriorAgreesAndOffsetsAreMeasured) {
+  pad::FloorPoseCheckSummary right, pitched, rolled, higher;
+  for (const View& v : views()) {
+    const pad::FloorPoseCheck c = pad::checkPoseAgainstFloor(v.depth, v.k, v.truth);
+    ASSERT_TRUE(c.found) << c.reason;
+    // Exact rendered depth: the floor estimator's single-frame accuracy (test_floor_estimator: worst
+    // 0.13 deg pitch, 0.23 deg roll, 1.4 cm height on exact depth). Bounds 0.5 deg, 3 cm.
+    EXPECT_LT(std::abs(c.pitch_diff), 0.5 * kDeg);
+    EXPECT_LT(std::abs(c.roll_diff), 0.5 * kDeg);
+    EXPECT_LT(std::abs(c.height_diff_m), 0.03);
+    EXPECT_LT(c.gravity_angle, 0.5 * kDeg);
+    EXPECT_GT(c.inliers, 0);
+    right.add(c);
+    pad::CameraPose p = v.truth;
+    p.pitch += 10.0 * kDeg;
+    const pad::FloorPoseCheck cp = pad::checkPoseAgainstFloor(v.depth, v.k, p);
+    ASSERT_TRUE(cp.found) << cp.reason;
+    EXPECT_NEAR(cp.pitch_diff, 10.0 * kDeg, 0.5 * kDeg);  // the prior's up still guides it to the floor
+    pitched.add(cp);
+    p = v.truth;
+    p.roll -= 8.0 * kDeg;
+    rolled.add(pad::checkPoseAgainstFloor(v.depth, v.k, p));
+    p = v.truth;
+    p.height += 0.3;
+    const pad::FloorPoseCheck ch = pad::checkPoseAgainstFloor(v.depth, v.k, p);
+    EXPECT_NEAR(ch.height_diff_m, 0.3, 0.03);
+    higher.add(ch);
+  }
+  EXPECT_EQ(right.framesChecked(), 8);
+  EXPECT_EQ(right.framesWithoutFloor(), 0);
+  EXPECT_EQ(right.warning(), "");
+  const nlohmann::json j = right.toJson();
+  EXPECT_TRUE(j["warning"].is_null());
+  EXPECT_LT(j["pitch_deg"]["p90_abs"].get<double>(), 0.5);
+  EXPECT_EQ(j["height_m"]["frames"].get<int>(), 8);
+
+  const std::string wp = pitched.warning();
+  EXPECT_NE(wp.find("pitch is off by 10."), std::string::npos) << wp;
+  EXPECT_NE(wp.find("IMU mounting"), std::string::npos) << wp;
+  EXPECT_EQ(wp.find("roll"), std::string::npos) << wp;
+  EXPECT_EQ(wp.find("height"), std::string::npos) << wp;
+  const std::string wr = rolled.warning();
+  EXPECT_NE(wr.find("roll is off by -8."), std::string::npos) << wr;
+  EXPECT_EQ(wr.find("pitch"), std::string::npos) << wr;
+  const std::string wh = higher.warning();
+  EXPECT_NE(wh.find("camera height"), std::string::npos) << wh;
+  EXPECT_NE(wh.find("fixed_height_m"), std::string::npos) << wh;
+  EXPECT_EQ(wh.find("pitch"), std::string::npos) << wh;
+  EXPECT_NEAR(higher.toJson()["height_m"]["median_signed"].get<double>(), 0.3, 0.03);
+
+  // Too few frames with a floor give no verdict.
+  pad::FloorPoseCheckSummary few;
+  few.add(pad::checkPoseAgainstFloor(views()[0].depth, views()[0].k,
+                                     {views()[0].truth.pitch + 0.3, views()[0].truth.roll, views()[0].truth.height}));
+  EXPECT_EQ(few.warning(), "");
+}
+
+TEST(FloorPoseCheck, NoFloorIsCountedAndBadInputIsAnError) {
+  const View& v = views()[0];
+  const cv::Mat empty(v.depth.size(), CV_32FC1, cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
+  const pad::FloorPoseCheck c = pad::checkPoseAgainstFloor(empty, v.k, v.truth);
+  EXPECT_FALSE(c.found);
+  EXPECT_FALSE(c.reason.empty());
+  EXPECT_TRUE(std::isnan(c.pitch_diff));
+  pad::FloorPoseCheckSummary s;
+  s.add(c);
+  EXPECT_EQ(s.framesChecked(), 1);
+  EXPECT_EQ(s.framesWithoutFloor(), 1);
+  EXPECT_TRUE(s.toJson()["pitch_deg"].is_null());
+
+  EXPECT_THROW(pad::checkPoseAgainstFloor(v.depth, v.k, {std::nan(""), 0.0, 1.0}), pad::InputError);
+  pad::CameraIntrinsics wrong = v.k;
+  wrong.width += 1;
+  EXPECT_THROW(pad::checkPoseAgainstFloor(v.depth, wrong, v.truth), pad::InputError);
+  cv::Mat d16;
+  v.depth.convertTo(d16, CV_16UC1);
+  EXPECT_THROW(pad::checkPoseAgainstFloor(d16, v.k, v.truth), pad::InputError);
+}
