@@ -1,7 +1,9 @@
 // A pose prior against its depth's floor (floor_pose_check.h) on generated frames whose true pose is
 // known: the true prior agrees, offsets in pitch, roll and height are measured and named, frames
 // without a floor are counted, bad input is an error.
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <string>
 
@@ -25,21 +27,43 @@ struct View {
   pad::CameraPose truth;
 };
 
-/// Eight views of one furnished room from its free space, pitch 55 .. 90 deg, roll -12 .. 12 deg,
-/// heights 0.9 .. 1.6 m: each sees the floor.
-std::vector<View> views() {
+/// Share of pixels whose depth lands on the floor (world z within 1 mm of 0).
+double floorFraction(const cv::Mat& depth, const pad::CameraIntrinsics& k, const Eigen::Isometry3d& T) {
+  int n = 0;
+  for (int v = 0; v < depth.rows; ++v)
+    for (int u = 0; u < depth.cols; ++u) {
+      const double z = depth.at<float>(v, u);
+      if (!std::isfinite(z)) continue;
+      const Eigen::Vector3d p = T * Eigen::Vector3d(z * (u - k.cx) / k.fx, z * (v - k.cy) / k.fy, z);
+      n += std::abs(p.z()) < 1e-3;
+    }
+  return static_cast<double>(n) / (depth.rows * depth.cols);
+}
+
+/// Eight views of a furnished room from free positions, pitch 55 .. 90 deg, roll -12 .. 12 deg,
+/// heights 0.9 .. 1.6 m, each with at least 10 % of its pixels on the floor (a floor out of view
+/// cannot be found: the lowest visible plane, e.g. a table, would be taken for it).
+const std::vector<View>& views() {
   static const std::vector<View> v = [] {
     std::vector<View> out;
     const pad::CameraIntrinsics k = pad::CameraIntrinsics::centred(128, 96, 110.0);
     const pad::Scene scene = pad::makeScene(5, 0);
     const Eigen::AlignedBox3d b = pad::sceneFreeBounds(scene);
-    for (int i = 0; i < 8; ++i) {
+    std::uint64_t state = 12345;
+    auto unit = [&] {
+      state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+      return static_cast<double>(state >> 11) * 0x1.0p-53;
+    };
+    for (int i = 0, tries = 0; i < 8 && tries < 2000; ++tries) {
       const double pitch = (55.0 + 5.0 * i) * kDeg, roll = (-12.0 + 3.0 * i) * kDeg, h = 0.9 + 0.1 * i;
       Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-      T.linear() = pad::worldFromCameraRotation(0.8 * i, pitch, roll);
-      T.translation() = b.center() + Eigen::Vector3d(0.2 * (i % 3) - 0.2, 0.15 * (i % 2), 0.0);
-      T.translation().z() = h;
-      out.push_back({pad::renderFrame(scene, k, T).depth, k, {pitch, roll, h}});
+      T.linear() = pad::worldFromCameraRotation(unit() * 2.0 * M_PI, pitch, roll);
+      T.translation() = Eigen::Vector3d(b.min().x() + unit() * b.sizes().x(), b.min().y() + unit() * b.sizes().y(), h);
+      if (!pad::isCameraPositionFree(scene, T.translation(), 0.3)) continue;
+      const cv::Mat depth = pad::renderFrame(scene, k, T).depth;
+      if (floorFraction(depth, k, T) < 0.10) continue;
+      out.push_back({depth, k, {pitch, roll, h}});
+      ++i;
     }
     return out;
   }();
@@ -49,10 +73,14 @@ std::vector<View> views() {
 }  // namespace
 
 TEST(FloorPoseCheck, TheTruePriorAgreesAndOffsetsAreMeasured) {
+  ASSERT_EQ(views().size(), 8u);
   pad::FloorPoseCheckSummary right, pitched, rolled, higher;
+  double worst_angle = 0.0, worst_height = 0.0, worst_offset_pitch = 0.0, worst_offset_height = 0.0;
   for (const View& v : views()) {
     const pad::FloorPoseCheck c = pad::checkPoseAgainstFloor(v.depth, v.k, v.truth);
     ASSERT_TRUE(c.found) << c.reason;
+    worst_angle = std::max({worst_angle, std::abs(c.pitch_diff), std::abs(c.roll_diff), c.gravity_angle});
+    worst_height = std::max(worst_height, std::abs(c.height_diff_m));
     // Exact rendered depth: the floor estimator's single-frame accuracy (test_floor_estimator: worst
     // 0.13 deg pitch, 0.23 deg roll, 1.4 cm height on exact depth). Bounds 0.5 deg, 3 cm.
     EXPECT_LT(std::abs(c.pitch_diff), 0.5 * kDeg);
@@ -66,6 +94,7 @@ TEST(FloorPoseCheck, TheTruePriorAgreesAndOffsetsAreMeasured) {
     const pad::FloorPoseCheck cp = pad::checkPoseAgainstFloor(v.depth, v.k, p);
     ASSERT_TRUE(cp.found) << cp.reason;
     EXPECT_NEAR(cp.pitch_diff, 10.0 * kDeg, 0.5 * kDeg);  // the prior's up still guides it to the floor
+    worst_offset_pitch = std::max(worst_offset_pitch, std::abs(cp.pitch_diff - 10.0 * kDeg));
     pitched.add(cp);
     p = v.truth;
     p.roll -= 8.0 * kDeg;
@@ -74,8 +103,12 @@ TEST(FloorPoseCheck, TheTruePriorAgreesAndOffsetsAreMeasured) {
     p.height += 0.3;
     const pad::FloorPoseCheck ch = pad::checkPoseAgainstFloor(v.depth, v.k, p);
     EXPECT_NEAR(ch.height_diff_m, 0.3, 0.03);
+    worst_offset_height = std::max(worst_offset_height, std::abs(ch.height_diff_m - 0.3));
     higher.add(ch);
   }
+  std::printf("floor check on exact depth: worst |diff| %.3g deg, %.3g m (true prior); worst error of a 10 deg "
+              "pitch offset %.3g deg, of a 0.3 m height offset %.3g m\n",
+              worst_angle / kDeg, worst_height, worst_offset_pitch / kDeg, worst_offset_height);
   EXPECT_EQ(right.framesChecked(), 8);
   EXPECT_EQ(right.framesWithoutFloor(), 0);
   EXPECT_EQ(right.warning(), "");

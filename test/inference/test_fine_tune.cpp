@@ -1,6 +1,7 @@
-// Fine-tuning a shipped model with `train --init` (trainer.h): the parent's contract is carried over,
-// the training record names the parent without a machine path and keeps its validation loss on the new
-// data, and a parent whose contract does not fit is refused.
+// Fine-tuning a shipped model with `train --init` (trainer.h): a short run with frozen BatchNorm
+// statistics lowers the parent's validation loss on the new data, the parent's contract is carried
+// over, the training record names the parent without a machine path and keeps its validation loss,
+// and a parent whose contract or output kind does not fit is refused.
 #include <gtest/gtest.h>
 
 #include <stdlib.h>
@@ -90,21 +91,24 @@ class FineTuneTest : public ::testing::Test {
 };
 std::string FineTuneTest::root_, FineTuneTest::data_;
 
-TEST_F(FineTuneTest, ShortRunKeepsTheParentsContractAndRecordsTheParent) {
+TEST_F(FineTuneTest, ShortRunLowersTheParentsLossKeepsItsContractAndRecordsTheParent) {
   ASSERT_TRUE(fs::exists(kShipped));
-  const TrainOptions o = options(kShipped, TrainMode::kCpp, "fine.pt");
+  TrainOptions o = options(kShipped, TrainMode::kCpp, "fine.pt");
+  o.freeze_bn = true;  // the README's fine-tuning advice
   const TrainReport r = trainFromFolder(o, data_, "splits/train.txt", "splits/val.txt");
   ASSERT_TRUE(std::isfinite(r.init_val_loss));
-  std::printf("parent val loss %.4f, after %lld steps at lr 1e-4: best %.4f (step %lld)\n", r.init_val_loss,
-              static_cast<long long>(r.steps), r.best_val_loss, static_cast<long long>(r.best_step));
+  std::printf("parent val loss %.4f, after %lld steps at lr 1e-4 with frozen BatchNorm: best %.4f (step %lld)\n",
+              r.init_val_loss, static_cast<long long>(r.steps), r.best_val_loss, static_cast<long long>(r.best_step));
   RecordProperty("parent_val_loss", std::to_string(r.init_val_loss));
   RecordProperty("fine_tuned_val_loss", std::to_string(r.best_val_loss));
-  // Not asserted: whether so short a run lowers the loss. Measured here: 12 steps of 4 frames at lr 1e-4
-  // raised it (0.167 -> 0.199; 8 steps on f = 140 px frames: 0.114 -> 0.124), while the README's run (25
-  // steps of 8 frames on a synth-bag recording) lowered it from 0.344 to 0.264. The parent's loss is
-  // the trainer's own validation on the same frames before the first step.
+  // The parent's loss is the trainer's own validation on the same 4 frames before the first step.
+  // Measured (12 steps of 4 frames, lr 1e-4): with frozen BatchNorm 0.167 -> 0.077 (0.46 x; 4 steps
+  // already 0.098). Without it the loss rose, whatever the rate or batch: 0.199 at lr 1e-4, 0.210 at
+  // 3e-5, 0.183 with batches of all 8 frames; in train mode BatchNorm normalises with each small
+  // batch's statistics and pulls the running statistics that validation uses towards them (momentum
+  // 0.1: 72 % replaced after 12 steps). Bound: below 0.75 x the parent's loss.
   EXPECT_GT(r.init_val_loss, 0.0);
-  EXPECT_TRUE(std::isfinite(r.best_val_loss));
+  EXPECT_LT(r.best_val_loss, 0.75 * r.init_val_loss);
   EXPECT_EQ(r.steps, 12);
 
   // The fine-tuned model keeps the parent's contract and names the parent without a machine path.
@@ -125,6 +129,7 @@ TEST_F(FineTuneTest, ShortRunKeepsTheParentsContractAndRecordsTheParent) {
   EXPECT_EQ(init.dump().find(PADEPTH_SOURCE_DIR), std::string::npos);
   EXPECT_NEAR(init["val_loss"].get<double>(), r.init_val_loss, 1e-12);
   EXPECT_TRUE(init.contains("previous_training"));  // the parent's own record is kept
+  EXPECT_TRUE(child.document["training"]["options"]["freeze_bn"].get<bool>());
 }
 
 TEST_F(FineTuneTest, AParentWhoseContractDoesNotFitIsRefused) {

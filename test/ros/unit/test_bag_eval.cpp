@@ -283,6 +283,7 @@ TEST(BagEval, OracleAlignmentsKeepAnUnalignedCopy) {
   const double unaligned = m["unaligned"]["metrics"]["pooled"]["abs_rel"].get<double>();
   std::printf("bag-eval tiny_cpp: AbsRel %.4f unaligned, %.4f median-aligned (median scale %.3f)\n", unaligned,
               aligned, m["alignment"]["median_scale"].get<double>());
+  // Measured: 2.283 unaligned (an untrained net), 0.176 median-aligned (median scale 0.364).
   EXPECT_LE(aligned, unaligned);
   EXPECT_EQ(m["alignment"]["mode"], "median");
   EXPECT_TRUE(m["alignment"]["oracle"].get<bool>());
@@ -319,6 +320,7 @@ TEST(BagEval, OracleAlignmentsKeepAnUnalignedCopy) {
     const double a = x["metrics"]["pooled"]["abs_rel"].get<double>();
     const double u = x["unaligned"]["metrics"]["pooled"]["abs_rel"].get<double>();
     std::printf("bag-eval %s: AbsRel %.4f unaligned, %.4f lsq-aligned\n", x["label"].get<std::string>().c_str(), u, a);
+    // Measured: tiny_cpp 2.283 -> 0.191, floor_relative (a fixed-pose floor disparity) 0.927 -> 0.248.
     EXPECT_LT(a, u) << x["label"];
   }
   EXPECT_NE(lsq["models"][1]["alignment"]["description"].get<std::string>().find("scale and shift in inverse depth"),

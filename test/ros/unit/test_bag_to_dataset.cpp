@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 #include <rosbag/bag.h>
+#include <rosbag/view.h>
 #include <tf2_msgs/TFMessage.h>
 
 #include "bag_test_support.h"
@@ -450,6 +451,10 @@ TEST(BagToDataset, FloorCheckAgreesWithTheRightPriorAndNamesAWrongOne) {
   EXPECT_TRUE(ok.floor_check_warning.empty()) << ok.floor_check_warning;
   EXPECT_TRUE(f["warning"].is_null());
   EXPECT_EQ(readMetaJson(o.out_dir + "/meta.json")["floor_check"], f);
+  // Measured: 20 of 30 frames show a floor (96x72 hand-held views, often of walls and furniture);
+  // pitch prior - floor median +0.97 deg, p90 1.11 deg (the IMU filter's lag on the walk, as in the
+  // test above), roll median -0.13 deg, height 1e-9 m (tf height, exact depth). Bounds: 15 frames,
+  // pitch median 1.5 deg signed / 2 deg absolute (the warning's 3 deg lies above), height 3 cm.
   const int with_floor = 30 - f["frames_without_floor"].get<int>();
   EXPECT_GE(with_floor, 15);
   EXPECT_LT(std::abs(f["pitch_deg"]["median_signed"].get<double>()), 1.5);
@@ -468,6 +473,7 @@ TEST(BagToDataset, FloorCheckAgreesWithTheRightPriorAndNamesAWrongOne) {
   o.floor_check_every = 1;
   const BagToDatasetResult bad_mount = bagToDataset(o);
   std::printf("floor check, IMU mount turned 10 deg: %s\n", bad_mount.floor_check.dump().c_str());
+  // Measured 10.95 deg (the turn plus the IMU's 0.97 deg of the right prior). Bound 10 +- 2 deg.
   EXPECT_NEAR(std::abs(bad_mount.floor_check["pitch_deg"]["median_signed"].get<double>()), 10.0, 2.0);
   EXPECT_NE(bad_mount.floor_check_warning.find("pitch is off by"), std::string::npos) << bad_mount.floor_check_warning;
   EXPECT_NE(bad_mount.floor_check_warning.find("IMU mounting"), std::string::npos) << bad_mount.floor_check_warning;
@@ -495,6 +501,7 @@ TEST(BagToDataset, FloorCheckAgreesWithTheRightPriorAndNamesAWrongOne) {
   std::printf("floor check, fixed height %.2f m: %s\n", o.pose.fixed.height, bad_height.floor_check.dump().c_str());
   EXPECT_NE(bad_height.floor_check_warning.find("camera height"), std::string::npos) << bad_height.floor_check_warning;
   EXPECT_EQ(bad_height.floor_check_warning.find("pitch is off"), std::string::npos) << bad_height.floor_check_warning;
+  // Measured 0.487 m (the fixed height against each frame's true height). Bound 0.5 +- 0.1 m.
   EXPECT_NEAR(bad_height.floor_check["height_m"]["median_signed"].get<double>(), 0.5, 0.1);
 
   // Bad value.
