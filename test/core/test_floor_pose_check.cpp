@@ -81,19 +81,20 @@ TEST(FloorPoseCheck, TheTruePriorAgreesAndOffsetsAreMeasured) {
     ASSERT_TRUE(c.found) << c.reason;
     worst_angle = std::max({worst_angle, std::abs(c.pitch_diff), std::abs(c.roll_diff), c.gravity_angle});
     worst_height = std::max(worst_height, std::abs(c.height_diff_m));
-    // Exact rendered depth: the floor estimator's single-frame accuracy (test_floor_estimator: worst
-    // 0.13 deg pitch, 0.23 deg roll, 1.4 cm height on exact depth). Bounds 0.5 deg, 3 cm.
-    EXPECT_LT(std::abs(c.pitch_diff), 0.5 * kDeg);
-    EXPECT_LT(std::abs(c.roll_diff), 0.5 * kDeg);
-    EXPECT_LT(std::abs(c.height_diff_m), 0.03);
-    EXPECT_LT(c.gravity_angle, 0.5 * kDeg);
+    // Exact rendered depth with the floor in view: measured worst 3.3e-5 deg and 6.3e-7 m over the 8
+    // views (printed below); the offsets below are recovered as exactly. Bounds 0.1 deg and 5 mm (the
+    // estimator's own sweep in test_floor_estimator reaches 0.23 deg / 1.4 cm on harder views).
+    EXPECT_LT(std::abs(c.pitch_diff), 0.1 * kDeg);
+    EXPECT_LT(std::abs(c.roll_diff), 0.1 * kDeg);
+    EXPECT_LT(std::abs(c.height_diff_m), 0.005);
+    EXPECT_LT(c.gravity_angle, 0.1 * kDeg);
     EXPECT_GT(c.inliers, 0);
     right.add(c);
     pad::CameraPose p = v.truth;
     p.pitch += 10.0 * kDeg;
     const pad::FloorPoseCheck cp = pad::checkPoseAgainstFloor(v.depth, v.k, p);
     ASSERT_TRUE(cp.found) << cp.reason;
-    EXPECT_NEAR(cp.pitch_diff, 10.0 * kDeg, 0.5 * kDeg);  // the prior's up still guides it to the floor
+    EXPECT_NEAR(cp.pitch_diff, 10.0 * kDeg, 0.1 * kDeg);  // the prior's up still guides it to the floor
     worst_offset_pitch = std::max(worst_offset_pitch, std::abs(cp.pitch_diff - 10.0 * kDeg));
     pitched.add(cp);
     p = v.truth;
@@ -102,7 +103,7 @@ TEST(FloorPoseCheck, TheTruePriorAgreesAndOffsetsAreMeasured) {
     p = v.truth;
     p.height += 0.3;
     const pad::FloorPoseCheck ch = pad::checkPoseAgainstFloor(v.depth, v.k, p);
-    EXPECT_NEAR(ch.height_diff_m, 0.3, 0.03);
+    EXPECT_NEAR(ch.height_diff_m, 0.3, 0.005);
     worst_offset_height = std::max(worst_offset_height, std::abs(ch.height_diff_m - 0.3));
     higher.add(ch);
   }
@@ -114,7 +115,7 @@ TEST(FloorPoseCheck, TheTruePriorAgreesAndOffsetsAreMeasured) {
   EXPECT_EQ(right.warning(), "");
   const nlohmann::json j = right.toJson();
   EXPECT_TRUE(j["warning"].is_null());
-  EXPECT_LT(j["pitch_deg"]["p90_abs"].get<double>(), 0.5);
+  EXPECT_LT(j["pitch_deg"]["p90_abs"].get<double>(), 0.1);
   EXPECT_EQ(j["height_m"]["frames"].get<int>(), 8);
 
   const std::string wp = pitched.warning();

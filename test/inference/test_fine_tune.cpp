@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <string>
 #include <vector>
@@ -130,6 +131,31 @@ TEST_F(FineTuneTest, ShortRunLowersTheParentsLossKeepsItsContractAndRecordsThePa
   EXPECT_NEAR(init["val_loss"].get<double>(), r.init_val_loss, 1e-12);
   EXPECT_TRUE(init.contains("previous_training"));  // the parent's own record is kept
   EXPECT_TRUE(child.document["training"]["options"]["freeze_bn"].get<bool>());
+
+  // Frozen BatchNorm: the child's running statistics are the parent's, bit for bit, while the weights
+  // (BatchNorm's affine ones included) moved.
+  const std::string script = root_ + "/compare_bn.py";
+  {
+    std::ofstream py(script);
+    py << "import sys, torch\n"
+          "a = dict(torch.jit.load(sys.argv[1]).named_buffers())\n"
+          "b = dict(torch.jit.load(sys.argv[2]).named_buffers())\n"
+          "pa = dict(torch.jit.load(sys.argv[1]).named_parameters())\n"
+          "pb = dict(torch.jit.load(sys.argv[2]).named_parameters())\n"
+          "stats = [k for k in a if k.endswith('running_mean') or k.endswith('running_var')]\n"
+          "print('bn_buffers', len(stats))\n"
+          "print('stats_max_diff', max(float((a[k] - b[k]).abs().max()) for k in stats))\n"
+          "print('weights_max_diff', max(float((pa[k] - pb[k]).abs().max()) for k in pa))\n";
+  }
+  const test_shell::CommandResult cmp = test_shell::runCommand(
+      "/usr/bin/python3 " + test_shell::quote(script) + " " + test_shell::quote(kShipped) + " " +
+          test_shell::quote(o.out),
+      root_ + "/compare_bn.log");
+  ASSERT_EQ(cmp.exit_code, 0) << cmp.output;
+  std::printf("%s", cmp.output.c_str());
+  EXPECT_EQ(cmp.output.find("bn_buffers 0\n"), std::string::npos) << cmp.output;
+  EXPECT_NE(cmp.output.find("stats_max_diff 0.0\n"), std::string::npos) << cmp.output;
+  EXPECT_EQ(cmp.output.find("weights_max_diff 0.0\n"), std::string::npos) << cmp.output;
 }
 
 TEST_F(FineTuneTest, AParentWhoseContractDoesNotFitIsRefused) {

@@ -237,6 +237,11 @@ TEST(ModelOutputKinds, FloorAlignmentMakesTheStandInMetric) {
   const json lsq = eval(f.standin, "lsq.json", "--align lsq");
   EXPECT_LT(lsq["metrics"]["pooled"]["abs_rel"].get<double>(), u);
   EXPECT_NE(lsq["alignment"]["description"].get<std::string>().find("structure only"), std::string::npos);
+  EXPECT_NE(eval_test::readText(scratch("lsq.json.md")).find("oracle alignment from the ground truth"),
+            std::string::npos);
+  // Its unaligned copy is the floor run's: the same frames and output without alignment.
+  ASSERT_TRUE(lsq.contains("unaligned"));
+  EXPECT_DOUBLE_EQ(lsq["unaligned"]["metrics"]["pooled"]["abs_rel"].get<double>(), u);
   // A bad --align value is a usage error.
   r = runPadepth("eval --model " + quote(f.standin) + " --data " + quote(data) + " --list " + quote(list) +
                  " --json " + quote(scratch("x.json")) + " --align guess");
