@@ -1,16 +1,20 @@
-// Fine-tuning a shipped model with `train --init` (trainer.h): the parent's contract is carried over,
-// the training record names the parent without a machine path and keeps its validation loss on the new
-// data, and a parent whose contract does not fit is refused.
+// Fine-tuning a shipped model with `train --init` (trainer.h): a short run with frozen BatchNorm
+// statistics lowers the parent's validation loss on the new data, the parent's contract is carried
+// over, the training record names the parent without a machine path and keeps its validation loss,
+// and a parent whose contract or output kind does not fit is refused.
 #include <gtest/gtest.h>
 
 #include <stdlib.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <string>
 #include <vector>
 
+#include "../common/shell_command.h"
 #include "pose_aware_depth/core/dataset_io.h"
 #include "pose_aware_depth/core/error.h"
 #include "pose_aware_depth/core/pose_presets.h"
@@ -60,6 +64,7 @@ class FineTuneTest : public ::testing::Test {
     writeFrameList(data_ + "/splits/val.txt", val);
   }
   static void TearDownTestSuite() {
+    if (std::getenv("PADEPTH_KEEP_TEST_FILES")) return;  // e.g. to try `padepth train` flags on the data
     std::error_code ec;
     fs::remove_all(root_, ec);
   }
@@ -87,21 +92,24 @@ class FineTuneTest : public ::testing::Test {
 };
 std::string FineTuneTest::root_, FineTuneTest::data_;
 
-TEST_F(FineTuneTest, ShortRunKeepsTheParentsContractAndRecordsTheParent) {
+TEST_F(FineTuneTest, ShortRunLowersTheParentsLossKeepsItsContractAndRecordsTheParent) {
   ASSERT_TRUE(fs::exists(kShipped));
-  const TrainOptions o = options(kShipped, TrainMode::kCpp, "fine.pt");
+  TrainOptions o = options(kShipped, TrainMode::kCpp, "fine.pt");
+  o.freeze_bn = true;  // the README's fine-tuning advice
   const TrainReport r = trainFromFolder(o, data_, "splits/train.txt", "splits/val.txt");
   ASSERT_TRUE(std::isfinite(r.init_val_loss));
-  std::printf("parent val loss %.4f, after %lld steps at lr 1e-4: best %.4f (step %lld)\n", r.init_val_loss,
-              static_cast<long long>(r.steps), r.best_val_loss, static_cast<long long>(r.best_step));
+  std::printf("parent val loss %.4f, after %lld steps at lr 1e-4 with frozen BatchNorm: best %.4f (step %lld)\n",
+              r.init_val_loss, static_cast<long long>(r.steps), r.best_val_loss, static_cast<long long>(r.best_step));
   RecordProperty("parent_val_loss", std::to_string(r.init_val_loss));
   RecordProperty("fine_tuned_val_loss", std::to_string(r.best_val_loss));
-  // Not asserted: whether so short a run lowers the loss. Measured here: 12 steps of 4 frames at lr 1e-4
-  // raised it (0.167 -> 0.199; 8 steps on f = 140 px frames: 0.114 -> 0.124), while the README's run (25
-  // steps of 8 frames on a synth-bag recording) lowered it from 0.344 to 0.264. The parent's loss is
-  // the trainer's own validation on the same frames before the first step.
+  // The parent's loss is the trainer's own validation on the same 4 frames before the first step.
+  // Measured (12 steps of 4 frames, lr 1e-4): with frozen BatchNorm 0.167 -> 0.077 (0.46 x; 4 steps
+  // already 0.098). Without it the loss rose, whatever the rate or batch: 0.199 at lr 1e-4, 0.210 at
+  // 3e-5, 0.183 with batches of all 8 frames; in train mode BatchNorm normalises with each small
+  // batch's statistics and pulls the running statistics that validation uses towards them (momentum
+  // 0.1: 72 % replaced after 12 steps). Bound: below 0.75 x the parent's loss.
   EXPECT_GT(r.init_val_loss, 0.0);
-  EXPECT_TRUE(std::isfinite(r.best_val_loss));
+  EXPECT_LT(r.best_val_loss, 0.75 * r.init_val_loss);
   EXPECT_EQ(r.steps, 12);
 
   // The fine-tuned model keeps the parent's contract and names the parent without a machine path.
@@ -122,6 +130,32 @@ TEST_F(FineTuneTest, ShortRunKeepsTheParentsContractAndRecordsTheParent) {
   EXPECT_EQ(init.dump().find(PADEPTH_SOURCE_DIR), std::string::npos);
   EXPECT_NEAR(init["val_loss"].get<double>(), r.init_val_loss, 1e-12);
   EXPECT_TRUE(init.contains("previous_training"));  // the parent's own record is kept
+  EXPECT_TRUE(child.document["training"]["options"]["freeze_bn"].get<bool>());
+
+  // Frozen BatchNorm: the child's running statistics are the parent's, bit for bit, while the weights
+  // (BatchNorm's affine ones included) moved.
+  const std::string script = root_ + "/compare_bn.py";
+  {
+    std::ofstream py(script);
+    py << "import sys, torch\n"
+          "a = dict(torch.jit.load(sys.argv[1]).named_buffers())\n"
+          "b = dict(torch.jit.load(sys.argv[2]).named_buffers())\n"
+          "pa = dict(torch.jit.load(sys.argv[1]).named_parameters())\n"
+          "pb = dict(torch.jit.load(sys.argv[2]).named_parameters())\n"
+          "stats = [k for k in a if k.endswith('running_mean') or k.endswith('running_var')]\n"
+          "print('bn_buffers', len(stats))\n"
+          "print('stats_max_diff', max(float((a[k] - b[k]).abs().max()) for k in stats))\n"
+          "print('weights_max_diff', max(float((pa[k] - pb[k]).abs().max()) for k in pa))\n";
+  }
+  const test_shell::CommandResult cmp = test_shell::runCommand(
+      "/usr/bin/python3 " + test_shell::quote(script) + " " + test_shell::quote(kShipped) + " " +
+          test_shell::quote(o.out),
+      root_ + "/compare_bn.log");
+  ASSERT_EQ(cmp.exit_code, 0) << cmp.output;
+  std::printf("%s", cmp.output.c_str());
+  EXPECT_EQ(cmp.output.find("bn_buffers 0\n"), std::string::npos) << cmp.output;
+  EXPECT_NE(cmp.output.find("stats_max_diff 0.0\n"), std::string::npos) << cmp.output;
+  EXPECT_EQ(cmp.output.find("weights_max_diff 0.0\n"), std::string::npos) << cmp.output;
 }
 
 TEST_F(FineTuneTest, AParentWhoseContractDoesNotFitIsRefused) {
@@ -142,6 +176,30 @@ TEST_F(FineTuneTest, AParentWhoseContractDoesNotFitIsRefused) {
                                data_, "splits/train.txt", "splits/val.txt"),
                InputError);
   EXPECT_FALSE(fs::exists(root_ + "/bad.pt"));
+}
+
+TEST_F(FineTuneTest, ARelativeModelIsRefused) {
+  // The shipped RGB-only model wrapped as relative_depth (weights unchanged): the trainer's loss is on
+  // metric depth, so fine-tuning it is refused before any step, naming the file, the kind and the fix.
+  const std::string wrapped = root_ + "/wrapped_relative.pt";
+  const test_shell::CommandResult w = test_shell::runCommand(
+      "/usr/bin/python3 " + test_shell::quote(std::string(PADEPTH_SOURCE_DIR) + "/scripts/wrap_model.py") +
+          " --model " + test_shell::quote(kShippedVanilla) + " --out " + test_shell::quote(wrapped) +
+          " --output relative_depth --width 160 --height 120",
+      root_ + "/wrap.log");
+  ASSERT_EQ(w.exit_code, 0) << w.output;
+  try {
+    trainFromFolder(options(wrapped, TrainMode::kVanilla, "relative_out.pt"), data_, "splits/train.txt",
+                    "splits/val.txt");
+    ADD_FAILURE() << "a relative_depth parent was accepted";
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("wrapped_relative.pt"), std::string::npos) << m;
+    EXPECT_NE(m.find("relative_depth"), std::string::npos) << m;
+    EXPECT_NE(m.find("metric_depth"), std::string::npos) << m;
+    EXPECT_NE(m.find("floor alignment"), std::string::npos) << m;
+  }
+  EXPECT_FALSE(fs::exists(root_ + "/relative_out.pt"));
 }
 
 }  // namespace
