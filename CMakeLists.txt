@@ -47,7 +47,7 @@ if(PADEPTH_WITH_ROS)
 endif()
 find_package(catkin REQUIRED COMPONENTS ${PADEPTH_CATKIN_COMPONENTS})
 if(PADEPTH_WITH_ROS)
-  add_message_files(DIRECTORY msg FILES PosePrior.msg)
+  add_message_files(DIRECTORY msg FILES PosePrior.msg PoseCheck.msg)
   generate_messages(DEPENDENCIES std_msgs)
   # The nodelet's runtime-tunable parameters (README "Nodes"): pose_aware_depth/DepthNodeletConfig.h.
   generate_dynamic_reconfigure_options(cfg/DepthNodelet.cfg)

@@ -21,6 +21,12 @@ ceiling_height: 0.0         # m; <= 0: the model's contract (3.0 m for our model
 align: auto                 # auto (floor for relative models, none for metric) | none | floor
 align_smoothing_s: 1.0      # s; time constant of the alignment filter (0: none)
 align_ceiling_height: 0.0   # m; real ceiling height for the alignment; <= 0: floor only
+pose_check: true            # self-check of the pose prior against the predicted floor (~pose_check)
+pose_check_window_s: 1.5    # s of image stamps the check's medians cover
+pose_check_min_frames: 5    # frames with a visible floor in the window before a verdict
+pose_check_max_height_error_m: 0.15  # m; |prior - image| height above this: WARN (metric models)
+pose_check_max_pitch_error_deg: 5.0  # deg; |prior - image| pitch above this: WARN
+pose_check_max_roll_error_deg: 5.0   # deg; |prior - image| roll above this: WARN
 max_pose_age: 0.2           # s; an older pose is stale
 on_stale_pose: skip         # skip | last | fixed
 tf_timeout: 0.05            # s (wall) the worker waits for tf at the image stamp
@@ -38,8 +44,10 @@ imu_max_gap: 0.5            # s; a longer gap restarts the filter
 output_resolution: input    # input (the camera's size and K) | model (the network's size, scaled K)
 publish_cpp_map: true       # advertise cpp_map (computed only while it has subscribers)
 max_output_rate: 0.0        # Hz (wall time) the worker may start frames at; 0 = unlimited
+min_confidence: 0.0         # [0, 1]; depth/image pixels with a lower depth/confidence are NaN; 0 = off
+confidence_flip: false      # confidence also from a mirrored second forward (doubles the network cost)
 # Changeable while running (dynamic_reconfigure, cfg/DepthNodelet.cfg): fixed_pitch_deg, fixed_roll_deg,
-# fixed_height_m, on_stale_pose, max_pose_age, max_output_rate.
+# fixed_height_m, on_stale_pose, max_pose_age, max_output_rate, align, align_smoothing_s, min_confidence.
 colorized_min_m: 1.0        # m, depth/colorized: turbo's blue end
 colorized_max_m: 6.0        # m, depth/colorized: turbo's red end (indoor rooms; up to 10 for the model range)
 obstacle_min_height_m: 0.1  # m above the floor: depth/obstacles and scan keep points from here ...

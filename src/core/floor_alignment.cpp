@@ -287,6 +287,11 @@ AlignmentFilter::AlignmentFilter(double smoothing_s, double reset_gap_s)
   if (!std::isfinite(smoothing_s)) throw InputError("align_smoothing_s must be finite (seconds; 0: no smoothing)");
 }
 
+void AlignmentFilter::setSmoothing(double smoothing_s) {
+  if (!std::isfinite(smoothing_s)) throw InputError("align_smoothing_s must be finite (seconds; 0: no smoothing)");
+  smoothing_s_ = smoothing_s;
+}
+
 DepthAlignment AlignmentFilter::update(const DepthAlignment& fit, double stamp_s) {
   if (!(fit.scale > 0) || !std::isfinite(fit.scale) || !std::isfinite(fit.shift)) {
     throw InputError("alignment filter: the fit must have a positive finite scale");

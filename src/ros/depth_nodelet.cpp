@@ -15,6 +15,7 @@
 #include <tf2_ros/transform_listener.h>
 
 #include "pose_aware_depth/DepthNodeletConfig.h"
+#include "pose_aware_depth/PoseCheck.h"
 #include "pose_aware_depth/PosePrior.h"
 #include "pose_aware_depth/core/error.h"
 #include "pose_aware_depth/inference/model_contract.h"
@@ -70,6 +71,14 @@ bool DepthNodelet::readParameters(FramePipelineConfig* c) {
   pnh.param<std::string>("align", c->align, "auto");
   pnh.param("align_smoothing_s", c->align_smoothing_s, 1.0);
   pnh.param("align_ceiling_height", c->align_ceiling_m, 0.0);
+  pnh.param("min_confidence", c->min_confidence, 0.0);
+  pnh.param("confidence_flip", c->confidence_flip, false);
+  pnh.param("pose_check", c->pose_check, true);
+  pnh.param("pose_check_window_s", c->pose_check_options.window_s, 1.5);
+  pnh.param("pose_check_min_frames", c->pose_check_options.min_frames, 5);
+  pnh.param("pose_check_max_height_error_m", c->pose_check_options.max_height_error_m, 0.15);
+  pnh.param("pose_check_max_pitch_error_deg", c->pose_check_options.max_pitch_error_deg, 5.0);
+  pnh.param("pose_check_max_roll_error_deg", c->pose_check_options.max_roll_error_deg, 5.0);
   pnh.param("max_pose_age", c->pose.max_pose_age_s, 0.2);
   pnh.param("tf_timeout", c->pose.tf_timeout_s, 0.05);
   pnh.param("imu_wait", c->pose.imu_wait_s, 0.05);
@@ -96,6 +105,9 @@ bool DepthNodelet::readParameters(FramePipelineConfig* c) {
     c->output_resolution = parseOutputResolution(output_resolution);
     c->pose.validate();
     c->imu.validate();
+    if (!(std::isfinite(c->min_confidence) && c->min_confidence >= 0.0 && c->min_confidence <= 1.0)) {
+      throw InputError("min_confidence " + std::to_string(c->min_confidence) + " must be in [0, 1] (0 = off)");
+    }
     if (queue_size_ < 1 || imu_queue_size_ < 1) throw InputError("queue_size and imu_queue_size must be >= 1");
     const std::string outputs_problem = outputs_.readParameters(pnh);
     if (!outputs_problem.empty()) throw InputError(outputs_problem);
@@ -125,6 +137,7 @@ void DepthNodelet::onInit() {
       NODELET_INFO_STREAM("LibTorch intra-op threads: " << threads
                           << " (process-wide: every nodelet in this manager shares them)");
       pipeline_.reset(new FramePipeline(config_));
+      pipeline_->setMinConfidence(config_.min_confidence);
     } catch (const std::exception& e) {
       init_error_ = e.what();
       pipeline_.reset();
@@ -180,7 +193,10 @@ void DepthNodelet::onInit() {
     std::lock_guard<std::mutex> lock(connect_mutex_);
     pub_depth_ = it_->advertiseCamera("depth/image", 1, it_cb, it_cb, ros_cb, ros_cb);
     pub_prior_ = nh.advertise<PosePrior>("pose_prior", 5, ros_cb, ros_cb);
+    // A monitor, latched: it never makes the node subscribe its inputs by itself.
+    pub_pose_check_ = pnh.advertise<PoseCheck>("pose_check", 1, true);
     if (publish_cpp_map_) pub_cpp_ = it_->advertise("cpp_map", 1, it_cb, it_cb);
+    pub_confidence_ = it_->advertise("depth/confidence", 1, it_cb, it_cb);
     if (pipeline_) outputs_.advertise(nh, *it_, it_cb, ros_cb);
   }
   if (pipeline_) {
@@ -220,6 +236,24 @@ void DepthNodelet::reconfigureCb(DepthNodeletConfig& c, uint32_t /*level*/) {
     c.on_stale_pose = stalePolicyName(now.on_stale);
     c.max_pose_age = now.max_pose_age_s;
   }
+  try {
+    pipeline_->setAlign(c.align);
+  } catch (const InputError& e) {
+    NODELET_WARN_STREAM("dynamic_reconfigure: " << e.what() << "; align stays " << pipeline_->align());
+    c.align = pipeline_->align();
+  }
+  try {
+    pipeline_->setAlignSmoothing(c.align_smoothing_s);
+  } catch (const InputError& e) {
+    NODELET_WARN_STREAM("dynamic_reconfigure: " << e.what() << "; align_smoothing_s keeps its value");
+    c.align_smoothing_s = pipeline_->alignSmoothing();
+  }
+  try {
+    pipeline_->setMinConfidence(c.min_confidence);
+  } catch (const InputError& e) {
+    NODELET_WARN_STREAM("dynamic_reconfigure: " << e.what() << "; min_confidence keeps its value");
+    c.min_confidence = pipeline_->minConfidence();
+  }
   if (std::isfinite(c.max_output_rate) && c.max_output_rate >= 0.0) {
     max_output_rate_ = c.max_output_rate;
   } else {
@@ -238,11 +272,13 @@ void DepthNodelet::reconfigureCb(DepthNodeletConfig& c, uint32_t /*level*/) {
   NODELET_INFO_STREAM("parameters: fixed pose " << c.fixed_pitch_deg << " deg, " << c.fixed_roll_deg << " deg, "
                       << c.fixed_height_m << " m; on_stale_pose " << c.on_stale_pose << ", max_pose_age "
                       << c.max_pose_age << " s; max_output_rate " << c.max_output_rate << " Hz"
-                      << (c.max_output_rate > 0.0 ? "" : " (unlimited)"));
+                      << (c.max_output_rate > 0.0 ? "" : " (unlimited)") << "; align " << c.align
+                      << ", align_smoothing_s " << c.align_smoothing_s << " s, min_confidence " << c.min_confidence);
 }
 
 bool DepthNodelet::anyOutputSubscribed() const {
   return pub_depth_.getNumSubscribers() > 0 || pub_prior_.getNumSubscribers() > 0 ||
+         pub_confidence_.getNumSubscribers() > 0 ||
          (pub_cpp_ && pub_cpp_.getNumSubscribers() > 0) || outputs_.anySubscribed();
 }
 
@@ -455,7 +491,8 @@ void DepthNodelet::processFrame(const Frame& f) {
   }
 
   const bool want_cpp = pub_cpp_ && pub_cpp_.getNumSubscribers() > 0;
-  const FrameResult r = pipeline_->process(in, tf_lookup_.get(), want_cpp);
+  const bool want_confidence = pub_confidence_.getNumSubscribers() > 0;
+  const FrameResult r = pipeline_->process(in, tf_lookup_.get(), want_cpp, want_confidence);
   if (!r.issue.empty()) {
     const bool imu = r.issue.kind.compare(0, 4, "imu_") == 0;
     warnInput(r.issue.kind, imu ? imu_topic_ : std::string("/tf"), r.issue.what, r.issue.fix);
@@ -474,6 +511,16 @@ void DepthNodelet::processFrame(const Frame& f) {
       if (!r.align.fitted) ++stats_.align_refused;
       if (r.align.held) ++stats_.align_held;
     }
+    if (r.pose_check_active) {
+      stats_.pose_check_active = true;
+      stats_.pose_check = r.pose_check;
+      if (r.pose_check.ready && !r.pose_check.ok) ++stats_.pose_check_warn_frames;
+    }
+    if (!r.confidence.empty()) {
+      if (want_confidence) ++stats_.confidence_published;
+      stats_.confidence_blanked_px += static_cast<std::uint64_t>(r.confidence_blanked);
+      stats_.confidence_ms_last = r.confidence_ms;
+    }
   }
   if (r.align.active && !r.align.fitted) {
     warnInput("align_refused", image_topic_,
@@ -488,6 +535,24 @@ void DepthNodelet::processFrame(const Frame& f) {
     pub_prior_.publish(ros_conv::posePriorToMsg(r.prior, header));
   }
   if (want_cpp && !r.cpp_map.empty()) pub_cpp_.publish(ros_conv::depthToMsg(r.cpp_map, header));
+  if (want_confidence && !r.confidence.empty()) pub_confidence_.publish(ros_conv::depthToMsg(r.confidence, header));
+  if (r.pose_check_active) {
+    const PoseCheckReport& pc = r.pose_check;
+    PoseCheck m;
+    m.header = header;
+    m.ready = pc.ready;
+    m.ok = pc.ok;
+    m.height_checked = pc.height_checked;
+    m.prior_height = pc.prior_height_m;
+    m.image_height = pc.image_height_m;
+    m.pitch_offset_deg = pc.pitch_offset_deg;
+    m.roll_offset_deg = pc.roll_offset_deg;
+    m.support = pc.support;
+    m.window_frames = pc.frames;
+    m.observed_frames = pc.frames_observed;
+    m.text = pc.text;
+    pub_pose_check_.publish(m);
+  }
   outputs_.publish(f.image, in, r, header);
 
   const double total_ms = std::chrono::duration<double, std::milli>(SteadyClock::now() - t0).count();
@@ -544,6 +609,8 @@ void DepthNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
     stat.summary(DiagnosticStatus::WARN, "waiting for pose: " + s.pose_status);
   } else if (s.published == 0 || out_rate == 0.0) {
     stat.summary(DiagnosticStatus::WARN, "no depth published recently: " + s.pose_status);
+  } else if (s.pose_check_active && s.pose_check.ready && !s.pose_check.ok) {
+    stat.summary(DiagnosticStatus::WARN, "pose prior disagrees with the image: " + s.pose_check.text);
   } else {
     stat.summary(DiagnosticStatus::OK, "publishing depth");
   }
@@ -559,7 +626,8 @@ void DepthNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
   stat.add("pose_source", pipeline_ && !pipeline_->needsPrior() ? "none (RGB-only model)"
                                                                 : poseSourceName(config_.pose.source));
   if (pipeline_ && pipeline_->aligning()) {
-    stat.add("align", config_.align);
+    stat.add("align", pipeline_->align());
+    stat.add("align_smoothing_s", pipeline_->alignSmoothing());
     stat.add("align_scale", s.align.scale);
     stat.add("align_shift", s.align.shift);
     stat.add("align_frame_scale", s.align.frame_scale);
@@ -568,6 +636,25 @@ void DepthNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
     stat.add("align_frames_refused", s.align_refused);
     stat.add("align_frames_held", s.align_held);
     if (!s.align.fitted && !s.align.reason.empty()) stat.add("align_last_refusal", s.align.reason);
+  }
+  if (pipeline_) {
+    stat.add("min_confidence", pipeline_->minConfidence());
+    stat.add("confidence_flip", config_.confidence_flip ? "true (second forward per frame)" : "false");
+    stat.add("confidence_published", s.confidence_published);
+    stat.add("confidence_blanked_px", s.confidence_blanked_px);
+    stat.add("confidence_ms", s.confidence_ms_last);
+  }
+  if (s.pose_check_active) {
+    const PoseCheckReport& pc = s.pose_check;
+    stat.add("pose_check", !pc.ready ? "collecting" : (pc.ok ? "ok" : "WARN"));
+    stat.add("pose_check_text", pc.text);
+    stat.add("pose_check_pitch_offset_deg", pc.pitch_offset_deg);
+    stat.add("pose_check_roll_offset_deg", pc.roll_offset_deg);
+    stat.add("pose_check_prior_height_m", pc.prior_height_m);
+    stat.add("pose_check_image_height_m", pc.image_height_m);
+    stat.add("pose_check_support_px", pc.support);
+    stat.add("pose_check_window_frames", pc.frames);
+    stat.add("pose_check_warn_frames", s.pose_check_warn_frames);
   }
   stat.add("height_source", heightSourceName(config_.pose.height_source));
   stat.add("pose_status", s.pose_status);

@@ -6,8 +6,11 @@
 #include <iomanip>
 #include <sstream>
 
+#include <opencv2/core.hpp>
+
 #include "pose_aware_depth/core/cpp_encoder.h"
 #include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/flip_augmentation.h"
 #include "pose_aware_depth/inference/pose_regressor.h"
 
 namespace pose_aware_depth {
@@ -157,7 +160,34 @@ FramePipeline::FramePipeline(const FramePipelineConfig& config) : config_(config
     throw InputError("align_smoothing_s must be >= 0 s (0: no smoothing), got " +
                      std::to_string(config_.align_smoothing_s));
   }
-  if (aligning_) align_filter_.reset(new AlignmentFilter(config_.align_smoothing_s));
+  prior_at_start_ = aligning_;
+  align_filter_.reset(new AlignmentFilter(config_.align_smoothing_s));
+  if (config_.pose_check) {
+    PoseCheckOptions o = config_.pose_check_options;
+    const PosePolicy& p = config_.pose;
+    switch (p.height_source) {
+      case HeightSourceKind::kFixed:
+        o.height_name = "camera height param fixed_height_m";
+        o.height_fix = "set fixed_height_m to the camera's height above the floor";
+        break;
+      case HeightSourceKind::kTf:
+        o.height_name = "camera height from tf (" + p.floor_frame + ")";
+        o.height_fix = "check that " + p.floor_frame + " has z = 0 on the floor and the camera's mounting height in "
+                       "the robot description";
+        break;
+      case HeightSourceKind::kPredicted:
+        o.height_name = "predicted camera height";
+        o.height_fix = "the pose regressor is off for this view; give the height by tf or fixed_height_m";
+        break;
+    }
+    switch (p.source) {
+      case PoseSourceKind::kImu: o.angle_fix = "check the IMU mounting tf (camera <- IMU rotation)"; break;
+      case PoseSourceKind::kTf: o.angle_fix = "check the camera's mounting tf (" + p.gravity_frame + " -> camera)"; break;
+      case PoseSourceKind::kFixed: o.angle_fix = "set fixed_pitch_deg / fixed_roll_deg to the camera's tilt"; break;
+      case PoseSourceKind::kPredicted: o.angle_fix = "the pose regressor is off for this view; use imu or tf"; break;
+    }
+    pose_check_.reset(new PoseSelfCheck(o));
+  }
   if (needsPrior() && config_.pose.source == PoseSourceKind::kPredicted) {
     if (config_.pose_model_path.empty()) {
       throw InputError("pose_source predicted needs pose_model_path (a pose regressor made by "
@@ -213,6 +243,21 @@ void FramePipeline::alignToPrior(DepthPrediction* pred, const CameraPose& prior,
   info->scale = use.scale;
   info->shift = use.shift;
   predictor_->applyAlignment(pred, use);
+}
+
+void FramePipeline::checkPose(const DepthPrediction& pred, const CameraPose& prior, double stamp_s, FrameResult* r) {
+  // A metric model's own output (before any floor alignment) says the height; an aligned relative
+  // output has its floor at the prior's height by construction, so only its angles can disagree.
+  const ModelContract& c = predictor_->contract();
+  const bool metric = !c.isRelative();
+  FloorObservationOptions o = config_.floor_observation;
+  o.min_depth_m = c.depth_min_m;
+  o.max_depth_m = c.depth_max_m;
+  const cv::Mat& depth = metric ? pred.model_raw : pred.model_depth;
+  r->floor_observation = observeFloor(depth, pred.model_intrinsics, prior, o);
+  pose_check_->add(stamp_s, prior, r->floor_observation, metric);
+  r->pose_check = pose_check_->report();
+  r->pose_check_active = true;
 }
 
 bool FramePipeline::usesPose() const { return predictor_->needsPose(); }
@@ -502,12 +547,84 @@ void FramePipeline::setPoseTunables(const PoseTunables& t) {
   tunables_pending_ = true;
 }
 
+void FramePipeline::setAlignSmoothing(double smoothing_s) {
+  if (!(std::isfinite(smoothing_s) && smoothing_s >= 0)) {
+    throw InputError("align_smoothing_s must be >= 0 s (0: no smoothing), got " + std::to_string(smoothing_s));
+  }
+  std::lock_guard<std::mutex> lock(tunables_mutex_);
+  align_smoothing_pending_ = smoothing_s;
+}
+
+void FramePipeline::setAlign(const std::string& align) {
+  const bool relative = predictor_->contract().isRelative();
+  bool on = false;
+  if (align == "floor") on = true;
+  else if (align == "auto" || align.empty()) on = relative;
+  else if (align == "none") {
+    if (relative) {
+      throw InputError("align none: model '" + config_.model_path + "' outputs " +
+                       depthOutputKindName(predictor_->contract().output_kind) + " and needs the floor alignment");
+    }
+  } else {
+    throw InputError("align '" + align + "' is not one of auto, none, floor");
+  }
+  if (on && !needsPrior()) {
+    throw InputError("align floor needs the pose prior, which this RGB-only model was started without; set align "
+                     "floor at start (parameter align)");
+  }
+  std::lock_guard<std::mutex> lock(tunables_mutex_);
+  align_pending_ = align.empty() ? "auto" : align;
+}
+
+std::string FramePipeline::align() const {
+  std::lock_guard<std::mutex> lock(tunables_mutex_);
+  return align_pending_.empty() ? config_.align : align_pending_;
+}
+
+double FramePipeline::alignSmoothing() const {
+  std::lock_guard<std::mutex> lock(tunables_mutex_);
+  return align_smoothing_pending_ >= 0 ? align_smoothing_pending_ : config_.align_smoothing_s;
+}
+
+void FramePipeline::setMinConfidence(double min_confidence) {
+  if (!(std::isfinite(min_confidence) && min_confidence >= 0 && min_confidence <= 1)) {
+    throw InputError("min_confidence must be in [0, 1] (0: off), got " + std::to_string(min_confidence));
+  }
+  min_confidence_ = min_confidence;
+}
+
+void FramePipeline::addConfidence(const FrameInput& in, const CameraPose* prior, const DepthAlignment* alignment,
+                                  FrameResult* r) {
+  const auto t0 = Clock::now();
+  const ModelContract& c = predictor_->contract();
+  DepthConfidenceOptions o = config_.confidence;
+  o.min_depth_m = c.depth_min_m;
+  o.max_depth_m = c.depth_max_m;
+  cv::Mat flipped;
+  if (config_.confidence_flip) {
+    // The same prediction of the mirrored view (intrinsics and roll mirrored, CONVENTIONS.md), with
+    // the same alignment, mirrored back.
+    cv::Mat rgb;
+    cv::flip(in.rgb, rgb, 1);
+    CameraPose fp;
+    if (prior != nullptr) fp = flippedPose(*prior);
+    DepthPrediction p = predictor_->predict(rgb, in.intrinsics.flippedHorizontally(), usesPose() ? &fp : nullptr,
+                                            config_.output_resolution);
+    if (alignment != nullptr) predictor_->applyAlignment(&p, *alignment);
+    cv::flip(p.depth, flipped, 1);
+  }
+  r->confidence = depthConfidence(r->depth, r->intrinsics, prior, flipped, o);
+  r->confidence_blanked = blankLowConfidence(&r->depth, r->confidence, min_confidence_.load());
+  r->confidence_ms = msSince(t0);
+}
+
 PoseTunables FramePipeline::poseTunables() const {
   std::lock_guard<std::mutex> lock(tunables_mutex_);
   return tunables_pending_ ? tunables_ : PoseTunables::of(config_.pose);
 }
 
-FrameResult FramePipeline::process(const FrameInput& in, const TfLookup* tf, bool want_cpp_map) {
+FrameResult FramePipeline::process(const FrameInput& in, const TfLookup* tf, bool want_cpp_map,
+                                   bool want_confidence) {
   {
     // Only this thread writes config_.pose; setPoseTunables() hands its values over here.
     std::lock_guard<std::mutex> lock(tunables_mutex_);
@@ -517,6 +634,19 @@ FrameResult FramePipeline::process(const FrameInput& in, const TfLookup* tf, boo
       config_.pose.max_pose_age_s = tunables_.max_pose_age_s;
       pose_->setTunables(tunables_);
       tunables_pending_ = false;
+      if (pose_check_) pose_check_->reset();  // the window must not mix two priors
+    }
+    if (!align_pending_.empty()) {
+      const bool on = align_pending_ == "floor" || (align_pending_ == "auto" && predictor_->contract().isRelative());
+      if (on && !aligning_) align_filter_->reset();  // start from this frame's fit
+      aligning_ = on;
+      config_.align = align_pending_;
+      align_pending_.clear();
+    }
+    if (align_smoothing_pending_ >= 0) {
+      config_.align_smoothing_s = align_smoothing_pending_;
+      align_filter_->setSmoothing(align_smoothing_pending_);
+      align_smoothing_pending_ = -1.0;
     }
   }
   FrameResult r;
@@ -547,12 +677,20 @@ FrameResult FramePipeline::process(const FrameInput& in, const TfLookup* tf, boo
   const auto t_predict = Clock::now();
   DepthPrediction pred =
       predictor_->predict(in.rgb, in.intrinsics, usesPose() ? &pose : nullptr, config_.output_resolution);
+  const bool metric_check = pose_check_ && needsPrior() && !predictor_->contract().isRelative();
+  if (metric_check) checkPose(pred, pose, in.stamp.toSec(), &r);  // on the unaligned metric output
   if (aligning_) alignToPrior(&pred, pose, in.stamp.toSec(), &r.align);
+  if (pose_check_ && needsPrior() && !metric_check) checkPose(pred, pose, in.stamp.toSec(), &r);
   r.predict_ms = msSince(t_predict);
   r.depth = pred.depth;
   r.intrinsics = pred.intrinsics;
   r.prior.outside_room = pred.pose_outside_room;
   r.outcome = FrameOutcome::kDepth;
+  if (want_confidence || min_confidence_.load() > 0) {
+    const DepthAlignment used{r.align.scale, r.align.shift};
+    const bool aligned = aligning_ && std::isfinite(used.scale) && std::isfinite(used.shift);
+    addConfidence(in, needsPrior() ? &pose : nullptr, aligned ? &used : nullptr, &r);
+  }
 
   if (want_cpp_map && usesPose()) {
     const auto t_cpp = Clock::now();

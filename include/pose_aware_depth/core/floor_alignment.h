@@ -93,6 +93,9 @@ class AlignmentFilter {
   DepthAlignment current() const;
   double lastStamp() const { return last_stamp_; }
   void reset() { initialised_ = false; }
+  /// A new time constant (s, finite; <= 0: none) from the next update on; the state is kept.
+  void setSmoothing(double smoothing_s);
+  double smoothing() const { return smoothing_s_; }
 
  private:
   double smoothing_s_;

@@ -114,7 +114,9 @@ class DepthNodelet : public nodelet::Nodelet {
   ros::Subscriber sub_imu_;
   image_transport::CameraPublisher pub_depth_;
   image_transport::Publisher pub_cpp_;
+  image_transport::Publisher pub_confidence_;  // depth/confidence, 32FC1 in [0, 1]
   ros::Publisher pub_prior_;
+  ros::Publisher pub_pose_check_;  // ~pose_check, latched
   DepthOutputs outputs_;  // depth/colorized, depth/rgb, depth/obstacles, scan, the level frame
   std::atomic<bool> subscribed_{false};
   std::string subscribe_error_;  // set (under connect_mutex_) when the input transport cannot be loaded
@@ -147,6 +149,12 @@ class DepthNodelet : public nodelet::Nodelet {
     int last_width = 0, last_height = 0;
     FrameAlignmentInfo align;                      // the last frame's floor alignment
     std::uint64_t align_refused = 0, align_held = 0;
+    bool pose_check_active = false;                // the last frame ran the pose self-check
+    PoseCheckReport pose_check;                    // its window's report
+    std::uint64_t pose_check_warn_frames = 0;      // frames whose report was ready and not ok
+    std::uint64_t confidence_published = 0;
+    std::uint64_t confidence_blanked_px = 0;       // depth pixels set to NaN by min_confidence, in all
+    double confidence_ms_last = 0.0;
   } stats_;
   // Rates between diagnostics updates.
   ros::WallTime rate_time_;

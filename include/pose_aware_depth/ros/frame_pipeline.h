@@ -13,6 +13,7 @@
 //
 // Threads: process() and estimatePose() are for one thread (the nodelet's worker; not reentrant);
 // addImu() may run concurrently with them from another thread (the IMU callback).
+#include <atomic>
 #include <condition_variable>
 #include <cstdint>
 #include <limits>
@@ -27,7 +28,9 @@
 #include "pose_aware_depth/core/camera_model.h"
 #include "pose_aware_depth/core/camera_pose.h"
 #include "pose_aware_depth/core/imu_gravity_estimator.h"
+#include "pose_aware_depth/core/depth_confidence.h"
 #include "pose_aware_depth/core/floor_alignment.h"
+#include "pose_aware_depth/core/pose_self_check.h"
 #include "pose_aware_depth/inference/depth_predictor.h"
 #include "pose_aware_depth/ros/tf_lookup.h"
 
@@ -86,6 +89,17 @@ struct FramePipelineConfig {
   double align_smoothing_s = 1.0;  ///< time constant of the log-scale filter, s (0: none)
   /// Real ceiling height above the floor, m, for aligning on ceiling pixels too; <= 0: floor only.
   double align_ceiling_m = 0.0;
+  /// Self-check of the pose prior against the predicted floor (pose_self_check.h), on every frame
+  /// that uses a prior. The texts' names (height_name, height_fix, angle_fix) are set from the pose
+  /// policy (which parameter or tf the prior came from).
+  bool pose_check = true;
+  PoseCheckOptions pose_check_options;
+  FloorObservationOptions floor_observation;
+  /// Pixels whose confidence (depth_confidence.h) is below this are published as NaN; 0: off.
+  double min_confidence = 0.0;
+  /// Confidence also from a second forward on the mirrored image (doubles the network cost).
+  bool confidence_flip = false;
+  DepthConfidenceOptions confidence;  ///< its depth range is set from the model's contract
   PosePolicy pose;
   ImuGravityEstimatorParams imu;
 };
@@ -165,6 +179,15 @@ struct FrameResult {
   double predict_ms = 0.0;      ///< time spent in the predictor (preprocessing, forward, resize back)
   double cpp_ms = 0.0;          ///< time spent on the published CPP map
   FrameAlignmentInfo align;     ///< floor alignment of this frame (align.active false: none)
+  /// Pose self-check: this frame's floor observation and the window's report (pose_check_active
+  /// false: no check ran, e.g. no prior this frame or pose_check off).
+  bool pose_check_active = false;
+  FloorObservation floor_observation;
+  PoseCheckReport pose_check;
+  /// CV_32FC1 in [0, 1] at `intrinsics` when asked for (want_confidence) or min_confidence > 0.
+  cv::Mat confidence;
+  int confidence_blanked = 0;   ///< finite depth pixels set to NaN by min_confidence
+  double confidence_ms = 0.0;   ///< time for the confidence (with the flipped forward, if on)
 };
 
 /// The pose part of one frame (FramePoseSource::estimate).
@@ -247,9 +270,9 @@ class FramePipeline {
   /// False for RGB-only models: the model takes no pose.
   bool usesPose() const;
   /// True when the pose prior is looked up: the model takes it, or the floor alignment needs it.
-  bool needsPrior() const { return usesPose() || aligning_; }
+  bool needsPrior() const { return usesPose() || prior_at_start_; }
   /// True when predictions are aligned to the prior's floor (align floor, or auto and relative).
-  bool aligning() const { return aligning_; }
+  bool aligning() const { return aligning_.load(); }
   /// The CPP ceiling in use (contract or override), m.
   double ceiling() const { return ceiling_m_; }
   /// True when the ceiling override differs from the contract's.
@@ -276,23 +299,42 @@ class FramePipeline {
   /// Runs one frame. tf may be null when needsTf() is false. want_cpp_map: also compute the CPP map at
   /// the published resolution. Throws InputError only for a frame the predictor cannot take (which
   /// the callers' checks should have caught); pose problems are reported in the result.
-  FrameResult process(const FrameInput& in, const TfLookup* tf, bool want_cpp_map);
+  FrameResult process(const FrameInput& in, const TfLookup* tf, bool want_cpp_map, bool want_confidence = false);
+
+  /// Live-tunable settings (dynamic_reconfigure). Thread-safe like setPoseTunables: checked here
+  /// (InputError naming the parameter; nothing changes then), in effect from the next frame on.
+  void setAlignSmoothing(double smoothing_s);
+  double alignSmoothing() const;
+  /// align: "auto", "none" or "floor". Refused (InputError) where it would need a pose prior the
+  /// pipeline does not look up (an RGB-only metric model started without alignment), or where it
+  /// leaves a relative model without a scale (none).
+  void setAlign(const std::string& align);
+  std::string align() const;
+  void setMinConfidence(double min_confidence);
+  double minConfidence() const { return min_confidence_.load(); }
 
  private:
   void alignToPrior(DepthPrediction* pred, const CameraPose& prior, double stamp_s, FrameAlignmentInfo* info);
+  void checkPose(const DepthPrediction& pred, const CameraPose& prior, double stamp_s, FrameResult* r);
+  void addConfidence(const FrameInput& in, const CameraPose* prior, const DepthAlignment* alignment, FrameResult* r);
 
   FramePipelineConfig config_;
   // setPoseTunables() stores here; process() copies them into config_.pose at its start.
   mutable std::mutex tunables_mutex_;
   PoseTunables tunables_;
   bool tunables_pending_ = false;
+  double align_smoothing_pending_ = -1.0;  // >= 0: a new align_smoothing_s for the next frame
+  std::atomic<double> min_confidence_{0.0};
   std::unique_ptr<DepthPredictor> predictor_;
   std::unique_ptr<PoseRegressor> regressor_;
   std::unique_ptr<FramePoseSource> pose_;
   double ceiling_m_ = 3.0;
   bool ceiling_override_ = false;
-  bool aligning_ = false;
+  std::atomic<bool> aligning_{false};
+  bool prior_at_start_ = false;  // aligning at construction: the prior is looked up for good
+  std::string align_pending_;    // non-empty: a new align for the next frame (under tunables_mutex_)
   std::unique_ptr<AlignmentFilter> align_filter_;
+  std::unique_ptr<PoseSelfCheck> pose_check_;
 
   std::unique_ptr<CppEncoder> cpp_encoder_;  // for the published CPP map, rebuilt when intrinsics change
   int last_width_ = 0;

@@ -1,0 +1,170 @@
+// rostest: the pose self-check of a running DepthNodelet (shipped default model, pose_source fixed).
+// The camera walks through a generated room at pitch 75 deg, roll 0, height 1.40 m (constant, so a
+// fixed prior can be right). Phases, each changing the prior through dynamic_reconfigure (which
+// restarts the check's window):
+//  1. the right prior: ~pose_check becomes ready and never reports a disagreement;
+//  2. fixed_height_m 1.70 (+0.3 m): a report that is not ok, naming the height, within 2 s of image
+//     stamps after the change; the diagnostics turn WARN with it;
+//  3. fixed_height_m back, fixed_pitch_deg 85 (+10 deg): the same, naming the pitch.
+// Counts and stamps only (stamps are the images' own, 0.1 s apart).
+#include <string>
+#include <vector>
+
+#include <dynamic_reconfigure/Reconfigure.h>
+#include <gtest/gtest.h>
+
+#include "pose_aware_depth/PoseCheck.h"
+#include "pose_aware_depth/core/render.h"
+#include "pose_aware_depth/core/scene.h"
+#include "pose_aware_depth/core/trajectory.h"
+#include "ros_test_support.h"
+#include "rostest_support.h"
+
+namespace pose_aware_depth {
+namespace {
+
+using namespace test;
+const char* const kNode = "camera/pose_aware_depth";
+
+bool reconfigure(const std::vector<std::pair<std::string, double>>& doubles) {
+  dynamic_reconfigure::Reconfigure srv;
+  for (const auto& d : doubles) {
+    dynamic_reconfigure::DoubleParameter p;
+    p.name = d.first;
+    p.value = d.second;
+    srv.request.config.doubles.push_back(p);
+  }
+  return ros::service::call("/camera/pose_aware_depth/set_parameters", srv);
+}
+
+class NodeletPoseCheck : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const Scene scene = makeScene(7, 3);
+    TrajectoryParams p = trajectoryParamsForPreset("interiornet");
+    p.duration_s = 3.0;
+    p.pitch_mean_rad = 75.0 * kDeg;
+    p.pitch_sd_rad = 0.0;
+    p.roll_sd_rad = 0.0;
+    p.height_mean_m = 1.4;
+    p.height_sd_m = 0.0;
+    const Trajectory traj(scene, p, 7);
+    k_ = CameraIntrinsics::centred(160, 120, 144.0);
+    for (int i = 0; i < 30; ++i) {
+      RenderOptions o;
+      o.frame_id = static_cast<std::uint64_t>(i);
+      rgb_.push_back(renderFrame(scene, k_, traj.at(0.1 * i).worldFromCamera(), o).rgb);
+    }
+    pub_.reset(new CameraStream(nh_, "/camera/color/image_raw", 10));
+    out_.reset(new OutputCollector(nh_, "/camera", true, false));
+    check_sub_ = nh_.subscribe("/camera/pose_aware_depth/pose_check", 100, &NodeletPoseCheck::checkCb, this);
+    ASSERT_TRUE(ros::service::waitForService("/camera/pose_aware_depth/set_parameters", ros::Duration(60.0)));
+    ASSERT_TRUE(waitUntil([&] { return pub_->connected(); }, 20.0));
+  }
+
+  ros::Time publishOne() {
+    const ros::Time t = ros::Time(2000.0) + ros::Duration(0.1 * sent_);
+    const cv::Mat& rgb = rgb_[static_cast<std::size_t>(sent_) % rgb_.size()];
+    ++sent_;
+    pub_->publish(imageMsg(rgb, header(t)), infoMsg(k_, header(t)));
+    return t;
+  }
+
+  /// Publishes `frames` frames at ~10 Hz (wall), then waits for the nodelet to catch up.
+  ros::Time publish(int frames) {
+    ros::WallRate rate(10.0);
+    ros::Time first;
+    for (int i = 0; i < frames && ros::ok(); ++i) {
+      const ros::Time t = publishOne();
+      if (i == 0) first = t;
+      rate.sleep();
+    }
+    ros::WallDuration(0.5).sleep();
+    return first;
+  }
+
+  std::vector<PoseCheck> checksSince(const ros::Time& t) const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::vector<PoseCheck> v;
+    for (const auto& c : checks_) {
+      if (c.header.stamp >= t) v.push_back(c);
+    }
+    return v;
+  }
+
+  void checkCb(const PoseCheckConstPtr& m) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    checks_.push_back(*m);
+  }
+
+  /// After a change of the prior at `t0`: the first report that is not ok comes within 2 s of
+  /// stamps and names `quantity`; returns it.
+  PoseCheck expectWarnWithin2s(const ros::Time& t0, const std::string& quantity) {
+    PoseCheck first;
+    bool found = false;
+    for (const auto& c : checksSince(t0)) {
+      if (c.ready && !c.ok) {
+        first = c;
+        found = true;
+        break;
+      }
+    }
+    EXPECT_TRUE(found) << "no disagreement reported after the change (" << checksSince(t0).size() << " reports)";
+    if (!found) return first;
+    EXPECT_LE((first.header.stamp - t0).toSec(), 2.0 + 1e-6) << first.text;
+    EXPECT_NE(first.text.find(quantity), std::string::npos) << first.text;
+    return first;
+  }
+
+  ros::NodeHandle nh_;
+  CameraIntrinsics k_;
+  std::vector<cv::Mat> rgb_;
+  std::unique_ptr<CameraStream> pub_;
+  std::unique_ptr<OutputCollector> out_;
+  ros::Subscriber check_sub_;
+  mutable std::mutex mutex_;
+  std::vector<PoseCheck> checks_;
+  int sent_ = 0;
+};
+
+TEST_F(NodeletPoseCheck, RightPriorAgreesWrongHeightAndPitchAreNamed) {
+  DiagnosticsWatcher diag(nh_);
+  // 1. The right prior (the launch file's fixed pose).
+  const ros::Time t1 = publish(30);
+  const std::vector<PoseCheck> right = checksSince(t1);
+  ASSERT_GE(right.size(), 10u) << "too few reports: is the nodelet processing frames?";
+  int ready = 0;
+  for (const auto& c : right) {
+    ready += c.ready ? 1 : 0;
+    EXPECT_TRUE(c.ok) << c.text;
+    EXPECT_EQ(c.header.frame_id, kOptical);
+  }
+  EXPECT_GE(ready, 5);
+  EXPECT_TRUE(right.back().height_checked);  // a metric model without alignment
+  EXPECT_NEAR(right.back().prior_height, 1.4, 1e-9);
+  std::cout << "right prior: " << right.back().text << " (image height " << right.back().image_height << " m)\n";
+  const DiagStatus ok_status = diag.next(kNode);
+  EXPECT_EQ(ok_status.str("pose_check"), "ok") << ok_status.message;
+
+  // 2. Height 0.3 m too high.
+  ASSERT_TRUE(reconfigure({{"fixed_height_m", 1.7}}));
+  const ros::Time t2 = publish(30);
+  const PoseCheck h = expectWarnWithin2s(t2, "height");
+  std::cout << "height +0.3 m: " << h.text << "\n";
+  EXPECT_TRUE(waitUntil([&] {
+    const DiagStatus s = diag.get(kNode);
+    return s.level == diagnostic_msgs::DiagnosticStatus::WARN && s.message.find("fixed_height_m") != std::string::npos;
+  }, 5.0)) << diag.get(kNode).message;
+
+  // 3. Height right again, pitch 10 deg too far up.
+  ASSERT_TRUE(reconfigure({{"fixed_height_m", 1.4}, {"fixed_pitch_deg", 85.0}}));
+  const ros::Time t3 = publish(30);
+  const PoseCheck p = expectWarnWithin2s(t3, "pitch");
+  std::cout << "pitch +10 deg: " << p.text << "\n";
+  EXPECT_GT(p.pitch_offset_deg, 5.0);
+}
+
+}  // namespace
+}  // namespace pose_aware_depth
+
+int main(int argc, char** argv) { return pose_aware_depth::test::runRostest(argc, argv, "nodelet_pose_check"); }

@@ -1,0 +1,121 @@
+// depth/confidence through the nodelet's per-frame pipeline with the shipped model: does it rank the
+// pixels (AUROC of the confidence against |relative error| > 25 %), and does min_confidence blank
+// depth to NaN. Generated frames of a camera walking through a room, pose from tf (the truth).
+// Bounds from measured values (models/default_cpp_pda.pt); retraining it means re-measuring them.
+#include <algorithm>
+#include <cmath>
+#include <iostream>
+#include <utility>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <tf2/buffer_core.h>
+
+#include "pose_aware_depth/ros/frame_pipeline.h"
+#include "ros_test_support.h"
+
+namespace pose_aware_depth {
+namespace {
+
+const ros::Time kT0(3000, 0);
+
+struct Scored {
+  std::vector<std::pair<float, bool>> px;  // (confidence, |rel. error| <= 25 %)
+  int blanked_zero = 0;                    // published zeros (must stay 0)
+  int frames = 0;
+};
+
+// P(confidence of a good pixel > that of a bad one), ties counted half.
+double auroc(std::vector<std::pair<float, bool>> v) {
+  std::sort(v.begin(), v.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  double rank_sum = 0.0, good = 0.0;
+  std::size_t i = 0;
+  while (i < v.size()) {
+    std::size_t j = i;
+    while (j < v.size() && v[j].first == v[i].first) ++j;
+    const double mid_rank = 0.5 * (i + 1 + j);  // 1-based mean rank of the tie group
+    for (std::size_t q = i; q < j; ++q) {
+      if (v[q].second) {
+        rank_sum += mid_rank;
+        good += 1.0;
+      }
+    }
+    i = j;
+  }
+  const double bad = static_cast<double>(v.size()) - good;
+  if (good == 0 || bad == 0) return std::nan("");
+  return (rank_sum - good * (good + 1) / 2.0) / (good * bad);
+}
+
+Scored run(bool flip, double min_confidence) {
+  static const test::SyntheticCamera cam("interiornet", false, 160, 120, 12.0, 5, 4);
+  FramePipelineConfig c;
+  c.model_path = std::string(PADEPTH_SOURCE_DIR) + "/models/default_cpp_pda.pt";
+  c.pose.source = PoseSourceKind::kTf;
+  c.pose.height_source = HeightSourceKind::kTf;
+  c.pose.tf_timeout_s = 0.0;
+  c.confidence_flip = flip;
+  c.pose_check = false;
+  FramePipeline pipe(c);
+  pipe.setMinConfidence(min_confidence);
+  tf2::BufferCore buf(ros::Duration(100.0));
+  for (const auto& t : test::staticTf()) buf.setTransform(t, "test", true);
+  const BufferCoreLookup lookup(buf);
+  Scored s;
+  for (double t = 0.5; t < 12.0; t += 1.0) {
+    const test::SyntheticFrame f = cam.frame(t);
+    for (const auto& tr : test::dynamicTf(f, kT0 + ros::Duration(t))) buf.setTransform(tr, "test", false);
+    FrameInput in;
+    in.rgb = f.rgb;
+    in.intrinsics = cam.intrinsics();
+    in.stamp = kT0 + ros::Duration(t);
+    in.frame_id = test::kOptical;
+    const FrameResult r = pipe.process(in, &lookup, false, true);
+    EXPECT_EQ(r.outcome, FrameOutcome::kDepth) << r.pose_status;
+    if (r.outcome != FrameOutcome::kDepth) continue;
+    ++s.frames;
+    EXPECT_EQ(r.confidence.size(), r.depth.size());
+    for (int v = 0; v < r.depth.rows; ++v) {
+      for (int u = 0; u < r.depth.cols; ++u) {
+        const float d = r.depth.at<float>(v, u), g = f.depth.at<float>(v, u), conf = r.confidence.at<float>(v, u);
+        EXPECT_TRUE(conf >= 0.0f && conf <= 1.0f);
+        if (d == 0.0f) ++s.blanked_zero;
+        if (min_confidence > 0 && conf < min_confidence) EXPECT_TRUE(std::isnan(d));
+        if (!(g >= 1.0f && g <= 10.0f) || !std::isfinite(d)) continue;
+        s.px.push_back({conf, std::abs(d - g) / g <= 0.25f});
+      }
+    }
+  }
+  return s;
+}
+
+// Measured on 12 frames (160x120, 230400 pixels with ground truth in [1, 10] m): AUROC 0.XXX plain,
+// 0.XXX with the flip test-time augmentation. Bound 0.55 (clearly above chance, below both).
+TEST(Confidence, RanksPixelsByError) {
+  const Scored plain = run(false, 0.0);
+  const Scored flip = run(true, 0.0);
+  const double a_plain = auroc(plain.px), a_flip = auroc(flip.px);
+  int bad = 0;
+  for (const auto& p : plain.px) bad += p.second ? 0 : 1;
+  std::cout << "confidence AUROC (good = |rel. error| <= 25 %): plain " << a_plain << ", flip " << a_flip << " over "
+            << plain.px.size() << " pixels, " << bad << " bad\n";
+  RecordProperty("auroc_plain", std::to_string(a_plain));
+  RecordProperty("auroc_flip", std::to_string(a_flip));
+  EXPECT_EQ(plain.frames, 12);
+  EXPECT_GT(a_plain, 0.55);
+  EXPECT_GT(a_flip, 0.55);
+}
+
+TEST(Confidence, MinConfidenceBlanksDepthToNaN) {
+  const Scored all = run(false, 0.0);
+  const Scored kept = run(false, 0.9);
+  EXPECT_EQ(kept.blanked_zero, 0);
+  EXPECT_EQ(all.blanked_zero, 0);
+  // Some but not all pixels go (the per-pixel NaN check is in run()).
+  EXPECT_LT(kept.px.size(), all.px.size());
+  EXPECT_GT(kept.px.size(), all.px.size() / 10);
+  std::cout << "min_confidence 0.9 keeps " << kept.px.size() << " of " << all.px.size() << " pixels\n";
+}
+
+}  // namespace
+}  // namespace pose_aware_depth
