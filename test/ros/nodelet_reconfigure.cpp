@@ -228,6 +228,57 @@ TEST_F(NodeletReconfigure, OutputRateLimitBoundsTheDepthCount) {
   EXPECT_GT(window(&span_again), limited_count);  // and lifting it restores the rate
 }
 
+// min_confidence blanks depth/image pixels to NaN (never 0) and lifting it restores them; align and
+// align_smoothing_s reach the pipeline (the diagnostics show them), a bad align is refused.
+TEST_F(NodeletReconfigure, MinConfidenceAndAlignmentChange) {
+  ++run_;
+  DiagnosticsWatcher diag(nh_);
+  auto nanCount = [](const sensor_msgs::ImageConstPtr& m, int* zeros) {
+    const float* d = reinterpret_cast<const float*>(m->data.data());
+    int n = 0;
+    for (std::size_t i = 0; i < m->width * m->height; ++i) {
+      n += std::isnan(d[i]) ? 1 : 0;
+      *zeros += d[i] == 0.0f ? 1 : 0;
+    }
+    return n;
+  };
+  dynamic_reconfigure::Config now;
+  ASSERT_TRUE(reconfigure({{{"min_confidence", 0.95}}, {}}, &now));
+  EXPECT_DOUBLE_EQ(doubleIn(now, "min_confidence"), 0.95);
+  // The first depth of a frame sent after the answer is blanked where confident less than 0.95.
+  ros::Time t = publishOne();
+  OutputCollector::Depth d;
+  ASSERT_TRUE(publishUntil([&] { return out_->depthAt(t, &d) != nullptr; }, 30.0));
+  int zeros = 0;
+  const int blanked = nanCount(d.image, &zeros);
+  EXPECT_GT(blanked, 0) << "min_confidence 0.95 blanked nothing";
+  EXPECT_LT(blanked, static_cast<int>(d.image->width * d.image->height));
+  EXPECT_EQ(zeros, 0);
+  const DiagStatus s = diag.next(kNode);
+  EXPECT_DOUBLE_EQ(s.num("min_confidence"), 0.95);
+  EXPECT_GT(s.num("confidence_blanked_px"), 0.0);
+
+  ASSERT_TRUE(reconfigure({{{"min_confidence", 0.0}}, {}}, &now));
+  t = publishOne();
+  ASSERT_TRUE(publishUntil([&] { return out_->depthAt(t, &d) != nullptr; }, 30.0));
+  zeros = 0;
+  EXPECT_EQ(nanCount(d.image, &zeros), 0);  // same aspect as the model: every pixel valid again
+
+  // align floor on this metric pose model (its prior is looked up anyway) with a new time constant.
+  ASSERT_TRUE(reconfigure({{{"align_smoothing_s", 2.5}}, {{"align", "floor"}}}, &now));
+  EXPECT_EQ(strIn(now, "align"), "floor");
+  EXPECT_DOUBLE_EQ(doubleIn(now, "align_smoothing_s"), 2.5);
+  ASSERT_TRUE(publishUntil([&] {
+    const DiagStatus q = diag.get(kNode);
+    return q.str("align") == "floor" && q.num("align_smoothing_s") == 2.5;
+  }, 30.0)) << diag.get(kNode).message;
+  // An unknown mode is refused: the answer is what is in use.
+  ASSERT_TRUE(reconfigure({{}, {{"align", "sometimes"}}}, &now));
+  EXPECT_EQ(strIn(now, "align"), "floor");
+  ASSERT_TRUE(reconfigure({{{"align_smoothing_s", 1.0}}, {{"align", "auto"}}}, &now));
+  EXPECT_EQ(strIn(now, "align"), "auto");
+}
+
 }  // namespace
 }  // namespace pose_aware_depth
 
