@@ -21,7 +21,8 @@ ceiling_height: 0.0         # m; <= 0: the model's contract (3.0 m for our model
 align: auto                 # auto (floor for relative models, none for metric) | none | floor
 align_smoothing_s: 1.0      # s; time constant of the alignment filter (0: none)
 align_ceiling_height: 0.0   # m; real ceiling height for the alignment; <= 0: floor only
-pose_check: true            # self-check of the pose prior against the predicted floor (~pose_check)
+pose_check: false           # self-check of the pose prior against the predicted floor (~pose_check);
+                            # off: the shipped demonstrator models' floors are too coarse for it
 pose_check_window_s: 1.5    # s of image stamps the check's medians cover
 pose_check_min_frames: 5    # frames with a visible floor in the window before a verdict
 pose_check_max_height_error_m: 0.15  # m; |prior - image| height above this: WARN (metric models)

@@ -73,7 +73,7 @@ bool DepthNodelet::readParameters(FramePipelineConfig* c) {
   pnh.param("align_ceiling_height", c->align_ceiling_m, 0.0);
   pnh.param("min_confidence", c->min_confidence, 0.0);
   pnh.param("confidence_flip", c->confidence_flip, false);
-  pnh.param("pose_check", c->pose_check, true);
+  pnh.param("pose_check", c->pose_check, false);
   pnh.param("pose_check_window_s", c->pose_check_options.window_s, 1.5);
   pnh.param("pose_check_min_frames", c->pose_check_options.min_frames, 5);
   pnh.param("pose_check_max_height_error_m", c->pose_check_options.max_height_error_m, 0.15);

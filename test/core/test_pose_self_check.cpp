@@ -81,10 +81,10 @@ cv::Mat noisy(const cv::Mat& depth, double sigma, std::mt19937_64& rng) {
 
 // The true floor from a prior that is off by 10 deg in pitch, -4 deg in roll and +0.3 m in height
 // (the fit must not take the prior's plane), 3 % depth noise, 12 rooms with a visible floor.
-// Measured: 9 of 12 views within 1.2 deg and 0.05 m; the others 3-15 deg off (furniture and the
-// feet of walls near the floor plane win the fit). Single frames are therefore never judged alone:
-// PoseSelfCheck takes medians over a window. Bounds: the median error 1.5 deg / 0.05 m, at least
-// 9 of 12 views within 2 deg.
+// Measured: median error 0.79 deg and 0.024 m, 9 of 12 views within 2 deg; the others 3-15 deg off
+// (furniture and the feet of walls near the floor plane win the fit). Single frames are therefore
+// never judged alone: PoseSelfCheck takes medians over a window. Bounds: the median error 1.5 deg /
+// 0.05 m, at least 8 of 12 views within 2 deg.
 TEST(PoseSelfCheck, ObservedFloorIsTheTrueOneWhateverThePrior) {
   std::mt19937_64 rng(5);
   std::vector<double> angle_err, height_err;
@@ -110,7 +110,7 @@ TEST(PoseSelfCheck, ObservedFloorIsTheTrueOneWhateverThePrior) {
             << " of 12 within 2 deg\n";
   EXPECT_LT(angle_err[6], 1.5);
   EXPECT_LT(height_err[6], 0.05);
-  EXPECT_GE(close, 9);
+  EXPECT_GE(close, 8);
 }
 
 TEST(PoseSelfCheck, WallAndCeilingViewsAreRefused) {

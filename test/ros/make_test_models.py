@@ -14,6 +14,8 @@ Usage: make_test_models.py OUT_DIR   (run by CMake before the ROS tests; about 5
   floor_relative.pt RGB-only, 32x24, output kind relative_inverse_depth: 3 x the floor disparity of a
                     camera at pitch 70 deg, roll 0, height 1.2 m (model intrinsics f 25, centred), plus
                     0.1, times 1 + 2 % noise per pixel and forward (floor alignment tests)
+  floor_metric.pt   RGB + CPP (both ignored), 32x24, metric: the floor of pitch 70 deg, roll 0, height 1.2 m
+                    (f 25) with a table top 0.5 m high and a wall at 6 m, 2 % noise (pose self-check tests)
   no_contract.pt    TorchScript without the contract extra file
   corrupt.pt        a text file named .pt
 """
@@ -76,6 +78,37 @@ def main():
            "output": {"kind": "relative_inverse_depth"}, "depth": {"min_m": 1.0, "max_m": 10.0}}
     torch.jit.script(FloorRelative(disp)).save(os.path.join(out, "floor_relative.pt"),
                                                _extra_files={mm.CONTRACT_FILE: json.dumps(rel)})
+
+    # A metric pose model (RGB + CPP, both ignored) that "sees" a room from pitch 70 deg, roll 0,
+    # height 1.2 m (model intrinsics f 25, centred): the floor, a table top 0.5 m high in the lower
+    # left, a far wall at 6 m above the floor's horizon band; 2 % noise per pixel and forward. The
+    # output is the contract's normalised depth y' = ((z - 1) / 9 - 0.5) * 2 (pose self-check tests).
+    depth = torch.zeros(1, 1, 24, 32)
+    for v in range(24):
+        for u in range(32):
+            s = g[1] * (v - 11.5) / f + g[2]
+            z = height / s if s > 0 else 1e9
+            if 15 <= v <= 20 and 2 <= u <= 11:
+                z = (height - 0.5) / s  # the table top: a plane 0.5 m above the floor
+            depth[0, 0, v, u] = min(z, 6.0)
+    norm = ((depth - 1.0) / 9.0 - 0.5) * 2.0
+
+    class FloorMetric(torch.nn.Module):
+        def __init__(self, d):
+            super().__init__()
+            self.register_buffer("norm", d)
+
+        def forward(self, x: torch.Tensor) -> torch.Tensor:
+            z = (self.norm / 2.0 + 0.5) * 9.0 + 1.0
+            z = z * (1.0 + 0.02 * torch.randn_like(z))
+            return ((z - 1.0) / 9.0 - 0.5) * 2.0 + 0.0 * x[:, 0:1]
+
+    files = {mm.CONTRACT_FILE: ""}
+    torch.jit.load(os.path.join(out, "tiny_cpp.pt"), _extra_files=files)
+    metric = json.loads(files[mm.CONTRACT_FILE])
+    metric["architecture"] = {"name": "floor_metric"}
+    torch.jit.script(FloorMetric(norm)).save(os.path.join(out, "floor_metric.pt"),
+                                             _extra_files={mm.CONTRACT_FILE: json.dumps(metric)})
 
     class Plain(torch.nn.Module):
         def forward(self, x: torch.Tensor) -> torch.Tensor:

@@ -1,11 +1,12 @@
-// rostest: the pose self-check of a running DepthNodelet (shipped default model, pose_source fixed).
-// The camera walks through a generated room at pitch 75 deg, roll 0, height 1.40 m (constant, so a
-// fixed prior can be right). Phases, each changing the prior through dynamic_reconfigure (which
-// restarts the check's window):
+// rostest: the pose self-check of a running DepthNodelet (pose_source fixed). The model is the
+// floor_metric.pt stand-in (make_test_models.py): its output is a room seen from pitch 70 deg, roll 0,
+// height 1.20 m, so a fixed prior can be right or wrong by a known amount. (The shipped demonstrator
+// models' floors are too far from planar for this: see test/ros/unit/test_pose_check.cpp.) Phases,
+// each changing the prior through dynamic_reconfigure (which restarts the check's window):
 //  1. the right prior: ~pose_check becomes ready and never reports a disagreement;
-//  2. fixed_height_m 1.70 (+0.3 m): a report that is not ok, naming the height, within 2 s of image
+//  2. fixed_height_m 1.50 (+0.3 m): a report that is not ok, naming the height, within 2 s of image
 //     stamps after the change; the diagnostics turn WARN with it;
-//  3. fixed_height_m back, fixed_pitch_deg 85 (+10 deg): the same, naming the pitch.
+//  3. fixed_height_m back, fixed_pitch_deg 80 (+10 deg): the same, naming the pitch.
 // Counts and stamps only (stamps are the images' own, 0.1 s apart).
 #include <string>
 #include <vector>
@@ -14,9 +15,6 @@
 #include <gtest/gtest.h>
 
 #include "pose_aware_depth/PoseCheck.h"
-#include "pose_aware_depth/core/render.h"
-#include "pose_aware_depth/core/scene.h"
-#include "pose_aware_depth/core/trajectory.h"
 #include "ros_test_support.h"
 #include "rostest_support.h"
 
@@ -40,21 +38,8 @@ bool reconfigure(const std::vector<std::pair<std::string, double>>& doubles) {
 class NodeletPoseCheck : public ::testing::Test {
  protected:
   void SetUp() override {
-    const Scene scene = makeScene(7, 3);
-    TrajectoryParams p = trajectoryParamsForPreset("interiornet");
-    p.duration_s = 3.0;
-    p.pitch_mean_rad = 75.0 * kDeg;
-    p.pitch_sd_rad = 0.0;
-    p.roll_sd_rad = 0.0;
-    p.height_mean_m = 1.4;
-    p.height_sd_m = 0.0;
-    const Trajectory traj(scene, p, 7);
-    k_ = CameraIntrinsics::centred(160, 120, 144.0);
-    for (int i = 0; i < 30; ++i) {
-      RenderOptions o;
-      o.frame_id = static_cast<std::uint64_t>(i);
-      rgb_.push_back(renderFrame(scene, k_, traj.at(0.1 * i).worldFromCamera(), o).rgb);
-    }
+    k_ = CameraIntrinsics::centred(32, 24, 25.0);
+    rgb_.push_back(cv::Mat(24, 32, CV_8UC3, cv::Scalar(90, 90, 90)));  // the stand-in ignores it
     pub_.reset(new CameraStream(nh_, "/camera/color/image_raw", 10));
     out_.reset(new OutputCollector(nh_, "/camera", true, false));
     check_sub_ = nh_.subscribe("/camera/pose_aware_depth/pose_check", 100, &NodeletPoseCheck::checkCb, this);
@@ -130,7 +115,7 @@ class NodeletPoseCheck : public ::testing::Test {
 TEST_F(NodeletPoseCheck, RightPriorAgreesWrongHeightAndPitchAreNamed) {
   DiagnosticsWatcher diag(nh_);
   // 1. The right prior (the launch file's fixed pose).
-  const ros::Time t1 = publish(30);
+  const ros::Time t1 = publish(25);
   const std::vector<PoseCheck> right = checksSince(t1);
   ASSERT_GE(right.size(), 10u) << "too few reports: is the nodelet processing frames?";
   int ready = 0;
@@ -141,14 +126,17 @@ TEST_F(NodeletPoseCheck, RightPriorAgreesWrongHeightAndPitchAreNamed) {
   }
   EXPECT_GE(ready, 5);
   EXPECT_TRUE(right.back().height_checked);  // a metric model without alignment
-  EXPECT_NEAR(right.back().prior_height, 1.4, 1e-9);
+  EXPECT_NEAR(right.back().prior_height, 1.2, 1e-9);
+  // The floor through the table top and the noise: measured within 0.3 deg and 0.01 m.
+  EXPECT_NEAR(right.back().image_height, 1.2, 0.05);
+  EXPECT_NEAR(right.back().pitch_offset_deg, 0.0, 1.5);
   std::cout << "right prior: " << right.back().text << " (image height " << right.back().image_height << " m)\n";
   const DiagStatus ok_status = diag.next(kNode);
   EXPECT_EQ(ok_status.str("pose_check"), "ok") << ok_status.message;
 
   // 2. Height 0.3 m too high.
-  ASSERT_TRUE(reconfigure({{"fixed_height_m", 1.7}}));
-  const ros::Time t2 = publish(30);
+  ASSERT_TRUE(reconfigure({{"fixed_height_m", 1.5}}));
+  const ros::Time t2 = publish(25);
   const PoseCheck h = expectWarnWithin2s(t2, "height");
   std::cout << "height +0.3 m: " << h.text << "\n";
   EXPECT_TRUE(waitUntil([&] {
@@ -157,8 +145,8 @@ TEST_F(NodeletPoseCheck, RightPriorAgreesWrongHeightAndPitchAreNamed) {
   }, 5.0)) << diag.get(kNode).message;
 
   // 3. Height right again, pitch 10 deg too far up.
-  ASSERT_TRUE(reconfigure({{"fixed_height_m", 1.4}, {"fixed_pitch_deg", 85.0}}));
-  const ros::Time t3 = publish(30);
+  ASSERT_TRUE(reconfigure({{"fixed_height_m", 1.2}, {"fixed_pitch_deg", 80.0}}));
+  const ros::Time t3 = publish(25);
   const PoseCheck p = expectWarnWithin2s(t3, "pitch");
   std::cout << "pitch +10 deg: " << p.text << "\n";
   EXPECT_GT(p.pitch_offset_deg, 5.0);

@@ -92,7 +92,7 @@ struct FramePipelineConfig {
   /// Self-check of the pose prior against the predicted floor (pose_self_check.h), on every frame
   /// that uses a prior. The texts' names (height_name, height_fix, angle_fix) are set from the pose
   /// policy (which parameter or tf the prior came from).
-  bool pose_check = true;
+  bool pose_check = false;
   PoseCheckOptions pose_check_options;
   FloorObservationOptions floor_observation;
   /// Pixels whose confidence (depth_confidence.h) is below this are published as NaN; 0: off.

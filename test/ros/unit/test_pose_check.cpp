@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include "pose_aware_depth/core/camera_pose.h"
 #include "pose_aware_depth/core/render.h"
 #include "pose_aware_depth/core/scene.h"
 #include "pose_aware_depth/core/trajectory.h"
@@ -24,6 +25,7 @@ struct Sequence {
   CameraIntrinsics k;
   CameraPose truth;
   std::vector<cv::Mat> rgb;
+  std::vector<cv::Mat> depth;  // ground truth, m
 };
 
 // 3 s at 10 Hz, 160x120, pitch 75 deg, roll 0, height 1.40 m held constant (the prior is a constant).
@@ -39,35 +41,40 @@ const Sequence& sequence() {
     p.height_mean_m = 1.4;
     p.height_sd_m = 0.0;
     const Trajectory traj(scene, p, 7);
-    q.k = CameraIntrinsics::centred(160, 120, 144.0);
+    q.k = CameraIntrinsics::centred(160, 120, 130.0);  // the training sets' focal length
     for (int i = 0; i < 30; ++i) {
       const TrajectoryState st = traj.at(0.1 * i);
       if (i == 0) q.truth = CameraPose{st.pitch, st.roll, st.position.z()};
       RenderOptions o;
       o.frame_id = static_cast<std::uint64_t>(i);
-      q.rgb.push_back(renderFrame(scene, q.k, st.worldFromCamera(), o).rgb);
+      const RenderedFrame f = renderFrame(scene, q.k, st.worldFromCamera(), o);
+      q.rgb.push_back(f.rgb);
+      q.depth.push_back(f.depth);
+
     }
     return q;
   }();
   return s;
 }
 
-struct Run {
+struct ModelRun {
   PoseCheckReport final_report;
   double first_warn_s = -1.0;  // stamp offset of the first ready, not ok report
   std::string first_warn_text;
   int warn_frames = 0;
 };
 
-Run runWith(const std::string& model, const CameraPose& prior) {
+ModelRun runWith(const std::string& model_path, const CameraPose& prior) {
+  const std::string model = model_path.substr(model_path.rfind('/') + 1);
   FramePipelineConfig c;
-  c.model_path = std::string(PADEPTH_SOURCE_DIR) + "/models/" + model;
+  c.model_path = model_path;
+  c.pose_check = true;
   c.pose.source = PoseSourceKind::kFixed;
   c.pose.height_source = HeightSourceKind::kFixed;
   c.pose.fixed = prior;
   FramePipeline pipe(c);
   const Sequence& s = sequence();
-  Run run;
+  ModelRun run;
   for (std::size_t i = 0; i < s.rgb.size(); ++i) {
     FrameInput in;
     in.rgb = s.rgb[i];
@@ -94,17 +101,94 @@ Run runWith(const std::string& model, const CameraPose& prior) {
   return run;
 }
 
-TEST(PoseCheckPipeline, ShippedModelMeasurements) {
-  const CameraPose truth = sequence().truth;
-  CameraPose high = truth;
-  high.height += 0.3;
-  CameraPose pitched = truth;
-  pitched.pitch += 10.0 * kDeg;
-  for (const char* m : {"default_cpp_pda.pt", "default_vanilla.pt"}) {
-    runWith(m, truth);
-    runWith(m, high);
-    runWith(m, pitched);
+// The check's floor on the ground-truth depth of the sequence is the true one wherever the view
+// shows a floor (the first frames face furniture). Measured on frames 9-29: within 0.35 deg and
+// 0.01 m; bounds 1 deg and 0.03 m.
+TEST(PoseCheckPipeline, GroundTruthFloorIsTheTruePose) {
+  const Sequence& s = sequence();
+  for (std::size_t i = 9; i < s.depth.size(); ++i) {
+    const FloorObservation o = observeFloor(s.depth[i], s.k, s.truth);
+    ASSERT_TRUE(o.ok) << "frame " << i << ": " << o.reason;
+    EXPECT_NEAR(o.pitch, s.truth.pitch, 1.0 * kDeg) << "frame " << i;
+    EXPECT_NEAR(o.roll, s.truth.roll, 1.0 * kDeg) << "frame " << i;
+    EXPECT_NEAR(o.height, s.truth.height, 0.03) << "frame " << i;
   }
+}
+
+// The floor_metric.pt stand-in (make_test_models.py: a room from pitch 70 deg, roll 0, height 1.2 m,
+// a table top, 2 % noise) through the pipeline: the right prior agrees, +0.3 m and +10 deg are named.
+// Measured: offsets below 0.3 deg and 0.01 m for the right prior; the wrong ones come out at
+// 0.30 m and 10.0 deg. Bounds: 1.5 deg / 0.05 m, and the named quantity within 2 s of stamps.
+TEST(PoseCheckPipeline, StandInRightAndWrongPriors) {
+  FramePipelineConfig c;
+  c.model_path = test::modelPath("floor_metric.pt");
+  c.pose.source = PoseSourceKind::kFixed;
+  c.pose.height_source = HeightSourceKind::kFixed;
+  c.pose_check = true;
+  const CameraIntrinsics k = CameraIntrinsics::centred(32, 24, 25.0);
+  auto run = [&](const CameraPose& prior, PoseCheckReport* last, double* first_warn_s) {
+    c.pose.fixed = prior;
+    FramePipeline pipe(c);
+    *first_warn_s = -1.0;
+    for (int i = 0; i < 25; ++i) {
+      FrameInput in;
+      in.rgb = cv::Mat(24, 32, CV_8UC3, cv::Scalar(90, 90, 90));
+      in.intrinsics = k;
+      in.stamp = ros::Time(700.0 + 0.1 * i);
+      in.frame_id = test::kOptical;
+      const FrameResult r = pipe.process(in, nullptr, false);
+      ASSERT_TRUE(r.pose_check_active);
+      if (r.pose_check.ready && !r.pose_check.ok && *first_warn_s < 0) *first_warn_s = 0.1 * i;
+      *last = r.pose_check;
+    }
+  };
+  const CameraPose right{70.0 * kDeg, 0.0, 1.2};
+  PoseCheckReport r;
+  double warn_s = 0.0;
+  run(right, &r, &warn_s);
+  ASSERT_TRUE(r.ready) << r.text;
+  EXPECT_TRUE(r.ok) << r.text;
+  EXPECT_LT(warn_s, 0.0) << "a WARN with the right prior";
+  EXPECT_TRUE(r.height_checked);
+  EXPECT_NEAR(r.image_height_m, 1.2, 0.05);
+  EXPECT_NEAR(r.pitch_offset_deg, 0.0, 1.5);
+  EXPECT_NEAR(r.roll_offset_deg, 0.0, 1.5);
+  std::cout << "right prior: " << r.text << "\n";
+
+  CameraPose high = right;
+  high.height += 0.3;
+  run(high, &r, &warn_s);
+  EXPECT_TRUE(r.height_bad) << r.text;
+  EXPECT_FALSE(r.pitch_bad) << r.text;
+  EXPECT_NEAR(r.height_error_m, 0.3, 0.05);
+  EXPECT_GE(warn_s, 0.0);
+  EXPECT_LE(warn_s, 2.0);
+  EXPECT_NE(r.text.find("fixed_height_m 1.50 m, the image says 1.2"), std::string::npos) << r.text;
+  std::cout << "height +0.3 m: " << r.text << "\n";
+
+  CameraPose pitched = right;
+  pitched.pitch += 10.0 * kDeg;
+  run(pitched, &r, &warn_s);
+  EXPECT_TRUE(r.pitch_bad) << r.text;
+  EXPECT_FALSE(r.height_bad) << r.text;
+  EXPECT_NEAR(r.pitch_offset_deg, 10.0, 1.5);
+  EXPECT_GE(warn_s, 0.0);
+  EXPECT_LE(warn_s, 2.0);
+  EXPECT_NE(r.text.find("pitch off by"), std::string::npos) << r.text;
+  EXPECT_NE(r.text.find("fixed_pitch_deg"), std::string::npos) << r.text;
+  std::cout << "pitch +10 deg: " << r.text << "\n";
+}
+
+// The shipped demonstrator model (AbsRel ~0.47 on the bag fixture) on the rendered walk: its floor is
+// far from the true plane, so the check cannot vouch for a prior with it (why pose_check is off by
+// default). Measured, right prior (75 deg, 1.40 m): image pitch ~23 deg lower, height 2.1 m; the
+// check ran on every frame with a floor. Only that it ran is asserted; the figures are recorded.
+TEST(PoseCheckPipeline, ShippedModelFloorIsTooCoarse) {
+  const ModelRun right = runWith(std::string(PADEPTH_SOURCE_DIR) + "/models/default_cpp_pda.pt", sequence().truth);
+  EXPECT_TRUE(right.final_report.ready);
+  EXPECT_GE(right.final_report.frames_observed, 10);
+  RecordProperty("pitch_offset_deg", std::to_string(right.final_report.pitch_offset_deg));
+  RecordProperty("image_height_m", std::to_string(right.final_report.image_height_m));
 }
 
 }  // namespace
