@@ -131,18 +131,25 @@ TEST_F(NodeletPoseCheck, RightPriorAgreesWrongHeightAndPitchAreNamed) {
   EXPECT_NEAR(right.back().image_height, 1.2, 0.05);
   EXPECT_NEAR(right.back().pitch_offset_deg, 0.0, 1.5);
   std::cout << "right prior: " << right.back().text << " (image height " << right.back().image_height << " m)\n";
-  const DiagStatus ok_status = diag.next(kNode);
-  EXPECT_EQ(ok_status.str("pose_check"), "ok") << ok_status.message;
+  EXPECT_TRUE(waitUntil([&] {
+    publishOne();
+    ros::WallDuration(0.1).sleep();
+    return diag.get(kNode).str("pose_check") == "ok";
+  }, 10.0)) << diag.get(kNode).message;
 
   // 2. Height 0.3 m too high.
   ASSERT_TRUE(reconfigure({{"fixed_height_m", 1.5}}));
   const ros::Time t2 = publish(25);
   const PoseCheck h = expectWarnWithin2s(t2, "height");
   std::cout << "height +0.3 m: " << h.text << "\n";
+  // While frames keep coming (without them the summary says "no depth published recently" instead).
+  ros::WallRate rate(10.0);
   EXPECT_TRUE(waitUntil([&] {
+    publishOne();
+    rate.sleep();
     const DiagStatus s = diag.get(kNode);
     return s.level == diagnostic_msgs::DiagnosticStatus::WARN && s.message.find("fixed_height_m") != std::string::npos;
-  }, 5.0)) << diag.get(kNode).message;
+  }, 10.0)) << diag.get(kNode).message;
 
   // 3. Height right again, pitch 10 deg too far up.
   ASSERT_TRUE(reconfigure({{"fixed_height_m", 1.2}, {"fixed_pitch_deg", 80.0}}));
