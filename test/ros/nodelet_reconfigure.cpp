@@ -242,13 +242,20 @@ TEST_F(NodeletReconfigure, MinConfidenceAndAlignmentChange) {
     }
     return n;
   };
+  // The newest depth of a frame stamped at or after t (the slot may drop t itself for a newer one).
+  auto depthSince = [&](const ros::Time& t, OutputCollector::Depth* out) {
+    for (const auto& x : out_->depths()) {
+      if (x.image->header.stamp >= t) *out = x;
+    }
+    return out->image && out->image->header.stamp >= t;
+  };
   dynamic_reconfigure::Config now;
   ASSERT_TRUE(reconfigure({{{"min_confidence", 0.95}}, {}}, &now));
   EXPECT_DOUBLE_EQ(doubleIn(now, "min_confidence"), 0.95);
   // The first depth of a frame sent after the answer is blanked where confident less than 0.95.
   ros::Time t = publishOne();
   OutputCollector::Depth d;
-  ASSERT_TRUE(publishUntil([&] { return out_->depthAt(t, &d) != nullptr; }, 30.0));
+  ASSERT_TRUE(publishUntil([&] { return depthSince(t, &d); }, 30.0));
   int zeros = 0;
   const int blanked = nanCount(d.image, &zeros);
   EXPECT_GT(blanked, 0) << "min_confidence 0.95 blanked nothing";
@@ -260,7 +267,8 @@ TEST_F(NodeletReconfigure, MinConfidenceAndAlignmentChange) {
 
   ASSERT_TRUE(reconfigure({{{"min_confidence", 0.0}}, {}}, &now));
   t = publishOne();
-  ASSERT_TRUE(publishUntil([&] { return out_->depthAt(t, &d) != nullptr; }, 30.0));
+  d = OutputCollector::Depth();
+  ASSERT_TRUE(publishUntil([&] { return depthSince(t, &d); }, 30.0));
   zeros = 0;
   EXPECT_EQ(nanCount(d.image, &zeros), 0);  // same aspect as the model: every pixel valid again
 
