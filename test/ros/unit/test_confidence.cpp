@@ -94,7 +94,8 @@ Scored run(bool flip, double min_confidence) {
 // every pixel at 1 with this model: its predictions rarely lie under the prior's floor or at the
 // range limits), 0.576 with the flip test-time augmentation (confidence_flip). So the ranking is
 // tested with the flip: bound 0.54; the plain one must not rank worse than chance (bound 0.49).
-// min_confidence 0.5 with the flip: measured to keep XX % of the pixels; every blanked one is NaN.
+// min_confidence 0.5 with the flip: measured to keep 87.9 % of the pixels (200950 of 228598); every
+// blanked one is NaN, none is 0.
 TEST(Confidence, RanksPixelsByErrorAndMinConfidenceBlanksToNaN) {
   const Scored plain = run(false, 0.0);
   const Scored flip = run(true, 0.0);
