@@ -5,12 +5,14 @@
 #include <algorithm>
 #include <cmath>
 #include <iostream>
+#include <string>
 #include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
 #include <tf2/buffer_core.h>
 
+#include "pose_aware_depth/core/error.h"
 #include "pose_aware_depth/ros/frame_pipeline.h"
 #include "ros_test_support.h"
 
@@ -116,6 +118,44 @@ TEST(Confidence, RanksPixelsByErrorAndMinConfidenceBlanksToNaN) {
   EXPECT_LT(kept.px.size(), flip.px.size());
   EXPECT_GT(kept.px.size(), flip.px.size() / 10);
   std::cout << "min_confidence 0.5 (flip) keeps " << kept.px.size() << " of " << flip.px.size() << " pixels\n";
+}
+
+// The live setters (dynamic_reconfigure) refuse bad values by name and change nothing.
+TEST(Confidence, LiveSettersRefuseBadValues) {
+  FramePipelineConfig c;
+  c.model_path = test::modelPath("tiny_none.pt");  // RGB-only metric: no prior looked up
+  c.pose.source = PoseSourceKind::kFixed;
+  c.pose.height_source = HeightSourceKind::kFixed;
+  FramePipeline rgb_only(c);
+  for (double bad : {-0.1, 1.5, std::nan("")}) {
+    try {
+      rgb_only.setMinConfidence(bad);
+      ADD_FAILURE() << "min_confidence " << bad << " accepted";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("min_confidence"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_EQ(rgb_only.minConfidence(), 0.0);
+  rgb_only.setMinConfidence(0.3);
+  EXPECT_EQ(rgb_only.minConfidence(), 0.3);
+  EXPECT_THROW(rgb_only.setAlignSmoothing(-1.0), InputError);
+  EXPECT_THROW(rgb_only.setAlignSmoothing(std::nan("")), InputError);
+  EXPECT_DOUBLE_EQ(rgb_only.alignSmoothing(), 1.0);
+  rgb_only.setAlignSmoothing(2.0);
+  EXPECT_DOUBLE_EQ(rgb_only.alignSmoothing(), 2.0);
+  EXPECT_THROW(rgb_only.setAlign("sometimes"), InputError);
+  try {
+    rgb_only.setAlign("floor");
+    ADD_FAILURE() << "align floor accepted on an RGB-only model started without a prior";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("pose prior"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(rgb_only.align(), "auto");
+  c.model_path = test::modelPath("floor_relative.pt");
+  FramePipeline relative(c);
+  EXPECT_THROW(relative.setAlign("none"), InputError);
+  relative.setAlign("floor");
+  EXPECT_EQ(relative.align(), "floor");
 }
 
 }  // namespace
