@@ -22,6 +22,7 @@
   <arg name="config" default="$(find pose_aware_depth)/config/default.yaml" doc="parameter file"/>
   <arg name="output_resolution" default="input" doc="input | model"/>
   <arg name="num_threads" default="" doc="LibTorch threads (empty: the config file's num_threads)"/>
+  <arg name="image_transport" default="" doc="raw | compressed (empty: the config file's image_transport)"/>
   <arg name="external_manager" default="false" doc="true: load into the manager named by `manager`"/>
   <arg name="manager" default="depth_manager" doc="nodelet manager name (relative to the camera namespace)"/>
   <arg name="num_worker_threads" default="4" doc="callback threads of our own manager"/>
@@ -45,6 +46,7 @@
       <param name="pose_source" value="$(arg pose_source)"/>
       <param name="output_resolution" value="$(arg output_resolution)"/>
       <param if="$(eval arg('num_threads') != '')" name="num_threads" value="$(arg num_threads)"/>
+      <param if="$(eval arg('image_transport') != '')" name="image_transport" value="$(arg image_transport)"/>
       <remap from="image" to="$(arg image)"/>
       <remap from="imu" to="$(arg imu)"/>
     </node>

@@ -1,14 +1,17 @@
 #!/bin/bash
-# Builds pose_aware_depth the way a ROS user does: a catkin workspace WS (default build/catkin_ws)
+# Builds pose_aware_depth the way a ROS user does: a catkin workspace WS (default build/.catkin_ws)
 # whose src/pose_aware_depth holds a copy of this checkout's files (tracked and untracked, not
 # ignored), then `catkin_make` (Release) in WS. Rerunning refreshes the copy (rsync keeps the times of
 # unchanged files, so the rebuild is incremental). The test suite runs in this workspace
 # (scripts/run_tests.sh): rosrun, roslaunch, rostest and pluginlib see the package exactly as in a
-# user's workspace. Extra arguments go to catkin_make (e.g. a target: `tests`, `run_tests`).
+# user's workspace. The default folder's name starts with a dot because roslaunch finds a package's
+# launch files by walking its whole folder, skipping only dot-folders: a copy anywhere else inside the
+# checkout makes `roslaunch pose_aware_depth depth.launch` from the checkout fail with "multiple files
+# named [depth.launch]" (checked below). Extra arguments go to catkin_make (e.g. a target: `tests`, `run_tests`).
 # Environment: JOBS (default: all cores), PADEPTH_CCACHE=0 to build without ccache.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-WS="${1:-$ROOT/build/catkin_ws}"
+WS="${1:-$ROOT/build/.catkin_ws}"
 shift || true
 export PATH="/usr/bin:$PATH"
 JOBS="${JOBS:-$(nproc)}"
@@ -37,3 +40,13 @@ if [ "${PADEPTH_CCACHE:-1}" != "0" ] && command -v ccache > /dev/null; then
 fi
 cd "$WS"
 catkin_make "${args[@]}" -j"$JOBS" "$@"
+# The checkout itself must still resolve its launch files to one file each (see above).
+if [ -f "$ROOT/package.xml" ]; then
+  ROS_PACKAGE_PATH="$ROOT" /usr/bin/python3 - "$ROOT" <<'PY' || exit 1
+import sys, roslib.packages
+matches = roslib.packages.find_resource("pose_aware_depth", "depth.launch")
+if len(matches) != 1:
+    sys.exit("catkin_workspace: roslaunch would see %d depth.launch files in %s: %s; keep workspace "
+             "copies in a dot-folder or outside the package" % (len(matches), sys.argv[1], ", ".join(matches)))
+PY
+fi

@@ -1,7 +1,7 @@
 #!/bin/bash
 # The README's test command: installs the Debian packages (unattended), builds the package the way a
 # ROS user does, in a catkin workspace (scripts/catkin_workspace.sh: WS/src/pose_aware_depth holds a
-# copy of this checkout, `catkin_make` Release; WS defaults to build/catkin_ws), runs every test
+# copy of this checkout, `catkin_make` Release; WS defaults to build/.catkin_ws), runs every test
 # (gtest and rostest) in that workspace and exits non-zero when any test fails or none ran.
 # `catkin_make run_tests` style targets exit 0 on failures, so the verdict comes from
 # catkin_test_results over the XML results (TOOLCHAIN.md pitfall 10).
@@ -31,7 +31,7 @@ if [ "$with_torch" = 1 ] && [ "$mode" != asan ]; then
 fi
 PADEPTH_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 ROOT="$PADEPTH_ROOT"
-WS="${PADEPTH_TEST_WS:-$ROOT/build/catkin_ws}"
+WS="${PADEPTH_TEST_WS:-$ROOT/build/.catkin_ws}"
 export PATH="/usr/bin:$PATH"
 # One LibTorch/OpenMP thread pool per process must not spin while the other test processes run.
 export OMP_WAIT_POLICY="${OMP_WAIT_POLICY:-PASSIVE}"
