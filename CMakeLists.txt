@@ -24,6 +24,7 @@ endif()
 # (scripts/run_tests.sh --sanitize, its own build folder) or "thread" (--sanitize=thread). Findings are
 # fatal (-fno-sanitize-recover), so a test that triggers one fails.
 set(PADEPTH_SANITIZE "" CACHE STRING "Sanitizers for every target, e.g. address;undefined or thread (empty: none)")
+option(PADEPTH_SANITIZE_TORCH_LAYER "With PADEPTH_SANITIZE: instrument the LibTorch layer's library too" ON)
 # libFuzzer targets in fuzz/ (clang++ only; scripts/fuzz.sh builds them in their own folder).
 option(PADEPTH_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (needs clang++)" OFF)
 if(PADEPTH_SANITIZE)
@@ -120,6 +121,16 @@ if(PADEPTH_WITH_TORCH)
   # checkouts).
   set_property(SOURCE ${PROJECT_SOURCE_DIR}/src/inference/trainer.cpp APPEND PROPERTY
     COMPILE_DEFINITIONS PADEPTH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  # A sanitizer build may leave this layer uninstrumented (-DPADEPTH_SANITIZE_TORCH_LAYER=OFF, what
+  # run_tests.sh --sanitize does without --with-torch-tests): its Torch translation units are the
+  # build's slowest by far, and the core and ROS tests that link it still run with the sanitizers on
+  # their own code (LibTorch itself is never instrumented).
+  if(PADEPTH_SANITIZE AND NOT PADEPTH_SANITIZE_TORCH_LAYER)
+    get_target_property(_padepth_inference_options pose_aware_depth_inference COMPILE_OPTIONS)
+    list(REMOVE_ITEM _padepth_inference_options
+      -fsanitize=${PADEPTH_SANITIZE_FLAGS} -fno-sanitize-recover=all)
+    set_target_properties(pose_aware_depth_inference PROPERTIES COMPILE_OPTIONS "${_padepth_inference_options}")
+  endif()
   install(TARGETS pose_aware_depth_inference
     ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
     LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})

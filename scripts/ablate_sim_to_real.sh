@@ -1,6 +1,6 @@
 #!/bin/bash
 # The effect of each sim-to-real measure on the synthetic tests, on a short budget: the robot recipe
-# (scripts/train_robot_models.sh: CPP + PDA, UNet base 16, 160x120, depth 0.25-10 m log, cosine decay
+# (scripts/train_robot_models.sh: CPP + PDA, unet_lite base 16, 160x120, depth 0.25-10 m log, cosine decay
 # after a warm-up) trained four times, with the two measures switched on and off:
 #   none          training data rendered with synth's defaults (today's look), no photometric augmentation
 #   photometric   the same data, --photometric all
@@ -21,7 +21,7 @@
 #   --collect-only    only rewrite the markdown from what the work folder holds
 #   --dry-run         print the commands, run nothing
 # Environment: PADEPTH (default devel/lib/pose_aware_depth/padepth), NICE (default 19), STEPS (default
-# 1000 per model), VAL_EVERY (default 250). Resumable like the robot training: run it again; a training
+# 1000 per model), VAL_EVERY (default 250), ARCH (default unet_lite, as the robot models). Resumable like the robot training: run it again; a training
 # without MODEL.pt.done resumes from its checkpoint, evaluations whose JSON exists are skipped; SIGINT /
 # SIGTERM checkpoints the running trainings.
 set -euo pipefail
@@ -47,7 +47,7 @@ while [ $# -gt 0 ]; do
   shift
 done
 case "$JOBS" in ''|*[!0-9]*|0) echo "ablate_sim_to_real: --jobs must be a positive integer" >&2; exit 2 ;; esac
-NICE="${NICE:-19}"; STEPS="${STEPS:-1000}"; VAL_EVERY="${VAL_EVERY:-250}"
+NICE="${NICE:-19}"; STEPS="${STEPS:-1000}"; VAL_EVERY="${VAL_EVERY:-250}"; ARCH="${ARCH:-unet_lite}"
 case "$STEPS$VAL_EVERY" in *[!0-9]*) echo "ablate_sim_to_real: STEPS and VAL_EVERY must be whole numbers" >&2; exit 2 ;; esac
 
 WORK="$(realpath -m "$WORK")"; ROBOT_WORK="$(realpath -m "$ROBOT_WORK")"
@@ -73,7 +73,7 @@ if [ "$DRY" = 0 ]; then
   mkdir -p "$WORK/data" "$MODELS" "$LOGS" "$EVALS" "$WORK/run"; rm -f "$WORK/run"/*.pid
   exec 9> "$WORK/.lock"
   flock -n 9 || { echo "ablate_sim_to_real: another run holds $WORK/.lock" >&2; exit 1; }
-  printf 'STEPS=%s\nVAL_EVERY=%s\n' "$STEPS" "$VAL_EVERY" > "$WORK/config.txt.new"
+  printf 'STEPS=%s\nVAL_EVERY=%s\nARCH=%s\n' "$STEPS" "$VAL_EVERY" "$ARCH" > "$WORK/config.txt.new"
   if [ -f "$WORK/config.txt" ] && ! diff -q "$WORK/config.txt" "$WORK/config.txt.new" > /dev/null; then
     echo "ablate_sim_to_real: $WORK was made with other sizes:" >&2; diff "$WORK/config.txt" "$WORK/config.txt.new" >&2 || true
     rm -f "$WORK/config.txt.new"; exit 2
@@ -119,7 +119,7 @@ variant() {  # name data photometric(on|off)
     [ -f "$out.ckpt" ] && resume=(--resume)
     [ "$DRY" = 1 ] || say "train $name ($STEPS steps)${resume:+, resuming}"
     run "$PADEPTH" train --data "$data" --train-list splits/train.txt --val-list splits/val.txt \
-      --mode both --arch unet --base 16 --poolings 3 --width 160 --height 120 --epochs 100000 \
+      --mode both --arch "$ARCH" --base 16 --poolings 3 --width 160 --height 120 --epochs 100000 \
       --max-steps "$STEPS" --lr-steps "$STEPS" --val-every "$VAL_EVERY" --batch 8 \
       --depth-range 0.25,10 --depth-normalisation log --lr-schedule cosine --warmup-steps 300 --lr 1e-3 \
       --lr-min-factor 0.01 "${extra[@]}" --threads 1 --workers 1 --seed 1 --out "$out" "${resume[@]}" \
@@ -149,6 +149,7 @@ rc=0
 for v in "${VARIANTS[@]}"; do
   [ "$STOP" = 1 ] && break
   while [ "$(jobs -rp | wc -l)" -ge "$JOBS" ]; do wait -n || rc=1; done
+  [ "$STOP" = 1 ] && break   # a stop while waiting for a free slot
   # shellcheck disable=SC2086
   ( trap '' INT TERM; variant $v ) &
 done

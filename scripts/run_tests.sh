@@ -9,8 +9,10 @@
 #
 #   --sanitize            AddressSanitizer + UndefinedBehaviorSanitizer build in build_sanitize/ (devel
 #                         space inside it); runs the gtest suites test_core and test_ros_unit (and the
-#                         padepth runs they make) with every finding fatal.
-#   --with-torch-tests    with --sanitize: also test_inference (slow: each Torch file ~10 s, 1 GB to build).
+#                         padepth runs they make) with every finding fatal. The LibTorch layer's own
+#                         library is built without sanitizers (its Torch files are most of the build).
+#   --with-torch-tests    with --sanitize: instrument the LibTorch layer too and also run test_inference
+#                         (slow: each Torch file ~10 s, 1 GB to build).
 #   --sanitize=thread     ThreadSanitizer build in build_tsan/ (core only, no Torch: Debian's LibTorch and
 #                         its OpenMP are not instrumented); runs test_threads (the worker hand-off tests).
 # Suppressions (third-party code only, each with its reason) are in test/sanitizers/.
@@ -87,7 +89,10 @@ EXTRA_CMAKE_ARGS=()
 case "$mode" in
   asan)
     suites=(test_core test_ros_unit)
-    [ "$with_torch" = 1 ] && suites+=(test_inference)
+    # Without --with-torch-tests the LibTorch layer's library is built uninstrumented: the ROS tests
+    # link it, and its Torch files would be most of the build.
+    EXTRA_CMAKE_ARGS=(-DPADEPTH_SANITIZE_TORCH_LAYER=OFF)
+    [ "$with_torch" = 1 ] && { suites+=(test_inference); EXTRA_CMAKE_ARGS=(-DPADEPTH_SANITIZE_TORCH_LAYER=ON); }
     run_sanitized "address;undefined" "${suites[@]}"; exit $? ;;
   tsan)
     EXTRA_CMAKE_ARGS=(-DPADEPTH_WITH_TORCH=OFF -DPADEPTH_WITH_ROS=OFF)

@@ -1,7 +1,8 @@
 #!/bin/bash
 # Trains the robot models with the sim-to-real recipe (docs/TRAINING.md), resumable across any number
 # of interruptions, and writes their interim figures into docs/ROBOT_TRAINING.md as it goes:
-#   default_cpp_pda   UNet base 16, 3 poolings, 160x120, mode both (CPP + PDA): the fast model
+#   default_cpp_pda   UNet (unet_lite: the cheaper decoder) base 16, 3 poolings, 160x120, mode both
+#                     (CPP + PDA): the fast model
 #   default_vanilla   the same, RGB only (mode vanilla), the same recipe, for A/B
 #   quality_cpp_pda   the same architecture at a larger input (QUALITY_W x QUALITY_H), mode both
 #   pose_regressor    posenet base 16, 160x120, on Uniform poses (train-pose --pda)
@@ -18,7 +19,7 @@
 #   --collect-only  only rewrite the markdown from what the work folder holds
 #   --dry-run       print the plan and the commands, run nothing
 # Environment: PADEPTH (default devel/lib/pose_aware_depth/padepth), NICE (default 19), and the sizes
-# below (STEPS_DEFAULT, STEPS_VANILLA, STEPS_QUALITY, STEPS_POSE, QUALITY_W, QUALITY_H, N_NATURAL,
+# below (STEPS_DEFAULT, STEPS_VANILLA, STEPS_QUALITY, STEPS_POSE, QUALITY_W, QUALITY_H, ARCH, N_NATURAL,
 # N_UNIFORM, VAL_EVERY, SYNTH_FLAGS): a work folder records them (config.txt) and refuses other ones.
 #
 # Resumption: run the same command again. Datasets are kept, a training without MODEL.pt.done resumes
@@ -65,6 +66,10 @@ STEPS_VANILLA="${STEPS_VANILLA:-8000}"
 STEPS_QUALITY="${STEPS_QUALITY:-4000}"    # ~2.6x the pixels per step: ~7 core-hours
 STEPS_POSE="${STEPS_POSE:-4000}"
 QUALITY_W="${QUALITY_W:-256}"; QUALITY_H="${QUALITY_H:-192}"
+# make_models.py architecture of the depth models: unet_lite's forward takes ~30 % less than unet's on
+# one thread at 160 x 120 (the >= 25 Hz target of the fast model; docs/PERFORMANCE.md), and so does a
+# training step.
+ARCH="${ARCH:-unet_lite}"
 N_NATURAL="${N_NATURAL:-4000}"            # interiornet preset, seed 21, 320x240, synth's scene-wise split
 N_UNIFORM="${N_UNIFORM:-2400}"            # uniform preset, seed 22
 N_TEST="${N_TEST:-600}"                   # each test set: interiornet seed 23, uniform seed 24, defaults
@@ -75,7 +80,7 @@ RECIPE=(--depth-range 0.25,10 --depth-normalisation log --photometric all --lr-s
         --warmup-steps "$WARMUP" --lr "$LR" --lr-min-factor "$LR_MIN_FACTOR")
 config_text() {
   local v
-  for v in STEPS_DEFAULT STEPS_VANILLA STEPS_QUALITY STEPS_POSE QUALITY_W QUALITY_H N_NATURAL N_UNIFORM \
+  for v in STEPS_DEFAULT STEPS_VANILLA STEPS_QUALITY STEPS_POSE QUALITY_W QUALITY_H ARCH N_NATURAL N_UNIFORM \
            N_TEST VAL_EVERY SYNTH_FLAGS WARMUP LR LR_MIN_FACTOR SEED; do
     printf '%s=%s\n' "$v" "${!v}"
   done
@@ -171,7 +176,7 @@ train_depth() {  # name mode width height steps batch
   [ -f "$out.ckpt" ] && resume=(--resume)
   [ "$DRY" = 0 ] && say "train $name (mode $mode, ${w}x$h, $steps steps)${resume:+, resuming}"
   run "$PADEPTH" train --data "$DATA_NAT" --train-list splits/train.txt --val-list splits/val.txt \
-    --mode "$mode" --arch unet --base 16 --poolings 3 --width "$w" --height "$h" --epochs 100000 \
+    --mode "$mode" --arch "$ARCH" --base 16 --poolings 3 --width "$w" --height "$h" --epochs 100000 \
     --max-steps "$steps" --lr-steps "$steps" --val-every "$VAL_EVERY" --batch "$batch" "${RECIPE[@]}" \
     --threads 1 --workers 1 --seed "$SEED" --out "$out" "${resume[@]}" >> "$(logfile "$name")" 2>&1 || return $?
   [ "$DRY" = 1 ] || touch "$out.done"

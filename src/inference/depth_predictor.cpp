@@ -29,9 +29,44 @@ struct DepthPredictor::Impl {
   torch::Device device{torch::kCPU};  ///< set from the constructor's device name
   std::unique_ptr<ModelInputBuilder> builder;
   std::vector<float> input;
+  bool optimised = false;  ///< the module is the frozen, oneDNN inference graph
 };
 
-DepthPredictor::DepthPredictor(const std::string& model_path, double ceiling_m, const std::string& device)
+namespace {
+
+/// The inference graph on the CPU: weights frozen as constants, BatchNorm folded into the
+/// convolutions and the convolution chains on oneDNN (torch::jit::freeze + optimize_for_inference).
+/// The default model's forward takes ~7-25 % less on one thread (docs/PERFORMANCE.md). Kept only
+/// if it returns what the loaded graph returns on a fixed input; a graph that cannot be frozen (a
+/// forward that changes the module's attributes) or that differs runs as loaded.
+bool optimiseForInference(torch::jit::Module* module, const torch::Device& device, const ModelContract& c) {
+  if (!device.is_cpu()) return false;
+  try {
+    torch::jit::Module frozen = torch::jit::freeze(*module);
+    torch::jit::Module fast = torch::jit::optimize_for_inference(frozen);
+    // A fixed pattern in [-1, 1] rather than torch::rand: the global generator is the trainer's.
+    const torch::Tensor x = torch::arange(static_cast<int64_t>(c.input_channels) * c.input_height * c.input_width,
+                                          torch::kFloat32)
+                                .mul(0.7301)
+                                .sin()
+                                .reshape({1, c.input_channels, c.input_height, c.input_width});
+    const torch::Tensor want = module->forward({x}).toTensor();
+    const torch::Tensor got = fast.forward({x}).toTensor();
+    if (!got.sizes().equals(want.sizes())) return false;
+    const double tolerance = 1e-4 * (1.0 + want.abs().max().item<double>());
+    if ((got - want).abs().max().item<double>() > tolerance) return false;
+    *module = fast;
+    return true;
+  } catch (const std::exception&) {
+    // Not every TorchScript graph can be frozen; the loaded one is correct, only slower.
+    return false;
+  }
+}
+
+}  // namespace
+
+DepthPredictor::DepthPredictor(const std::string& model_path, double ceiling_m, const std::string& device,
+                               bool optimise)
     : impl_(new Impl) {
   impl_->path = model_path;
   // "cuda" under a launcher means this rank's GPU, cuda:LOCAL_RANK.
@@ -62,6 +97,7 @@ DepthPredictor::DepthPredictor(const std::string& model_path, double ceiling_m, 
       << c.input_height << "x" << c.input_width;
     throw ModelLoadError(s.str());
   }
+  impl_->optimised = optimise && optimiseForInference(&impl_->module, impl_->device, c);
   // TorchScript's profiling executor runs the graph unoptimised, then profiles, then optimises:
   // the first forwards are 5-15x slower than the steady state. Pay them here, not on a live frame.
   try {
@@ -82,6 +118,7 @@ DepthPredictor::~DepthPredictor() = default;
 
 const ModelContract& DepthPredictor::contract() const { return impl_->contract; }
 const std::string& DepthPredictor::path() const { return impl_->path; }
+bool DepthPredictor::optimisedForInference() const { return impl_->optimised; }
 double DepthPredictor::ceiling() const { return impl_->builder->spec().ceiling_m; }
 
 void DepthPredictor::forwardNormalised(const float* input, int count, float* output, int width, int height) {

@@ -356,6 +356,44 @@ TEST(DepthPredictor, BatchedForwardMatchesPredict) {
   }
 }
 
+// The frozen inference graph (BatchNorm folded, oneDNN convolutions) must give the loaded graph's depth.
+// Measured on the fixture UNet (BatchNorm, CPP): largest difference 2e-7 m on depth in [1, 10] m; bound
+// 1e-4 m, far below anything the metrics could see, far above float rounding.
+TEST(DepthPredictor, InferenceGraphMatchesTheLoadedGraph) {
+  DepthPredictor fast(models().cpp);
+  DepthPredictor loaded(models().cpp, std::numeric_limits<double>::quiet_NaN(), "cpu", false);
+  EXPECT_TRUE(fast.optimisedForInference());
+  EXPECT_FALSE(loaded.optimisedForInference());
+  const CameraIntrinsics k = CameraIntrinsics::centred(kModelWidth * 4, kModelHeight * 4, 60.0);
+  const CameraPose pose{75.0 * kDeg, 3.0 * kDeg, 1.3};
+  for (int seed = 1; seed <= 3; ++seed) {
+    const cv::Mat rgb = randomRgb(k.width, k.height, seed);
+    const DepthPrediction a = fast.predict(rgb, k, &pose);
+    const DepthPrediction b = loaded.predict(rgb, k, &pose);
+    ASSERT_EQ(a.depth.size(), b.depth.size());
+    double worst = 0.0;
+    int compared = 0;
+    for (int v = 0; v < a.depth.rows; ++v) {
+      for (int u = 0; u < a.depth.cols; ++u) {
+        const float x = a.depth.at<float>(v, u), y = b.depth.at<float>(v, u);
+        ASSERT_EQ(std::isnan(x), std::isnan(y)) << u << "," << v;
+        if (std::isnan(x)) continue;
+        worst = std::max(worst, std::abs(double(x) - y));
+        ++compared;
+      }
+    }
+    EXPECT_GT(compared, a.depth.total() / 2);
+    EXPECT_LT(worst, 1e-4) << "seed " << seed;
+    std::cout << "measured: inference graph vs loaded graph, seed " << seed << ", max |diff| " << worst << " m\n";
+  }
+}
+
+// A graph that raises on the check input keeps running as loaded (and its error still names the file).
+TEST(DepthPredictor, GraphThatCannotBeCheckedRunsAsLoaded) {
+  DepthPredictor predictor(models().raises);
+  EXPECT_FALSE(predictor.optimisedForInference());
+}
+
 TEST(DepthPredictor, LoadErrorsNameTheFileAndTheReason) {
   const std::string missing = eval_test::scratch("no_such_model.pt");
   expectLoadError([&] { DepthPredictor p(missing); }, {missing, "does not exist"});

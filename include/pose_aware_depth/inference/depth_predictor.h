@@ -75,9 +75,11 @@ class DepthPredictor {
   /// <= 0 keeps the contract's (what the model was trained with). Only the encoder's C changes.
   /// device: cpu | cuda | cuda:N ("cuda" = cuda:LOCAL_RANK when that variable is set); CUDA on a
   /// LibTorch without it is an InputError naming the fix (a CUDA LibTorch via -DTorch_DIR=...).
+  /// optimise: on the CPU, run the frozen inference graph (optimisedForInference()); false runs the
+  /// model as loaded (for comparisons).
   explicit DepthPredictor(const std::string& model_path,
                           double ceiling_m = std::numeric_limits<double>::quiet_NaN(),
-                          const std::string& device = "cpu");
+                          const std::string& device = "cpu", bool optimise = true);
   ~DepthPredictor();
   DepthPredictor(const DepthPredictor&) = delete;
   DepthPredictor& operator=(const DepthPredictor&) = delete;
@@ -88,6 +90,9 @@ class DepthPredictor {
   /// The CPP ceiling C in use, m: the constructor's override or the contract's.
   double ceiling() const;
   const std::string& path() const;
+  /// True when the forward runs the frozen inference graph (CPU: BatchNorm folded, oneDNN
+  /// convolutions), false when the model runs as loaded (its graph cannot be frozen, or on CUDA).
+  bool optimisedForInference() const;
   bool needsPose() const { return contract().usesPose(); }
 
   /// rgb: CV_8UC3 in R, G, B order at the intrinsics' size (the blind model ignores it, may be empty).

@@ -160,9 +160,9 @@ enum class TrainTask {
 /// architectures built by scripts/make_models.py.
 struct ModelInit {
   std::string init_path;   ///< non-empty: start from this .pt (its contract must fit the task / mode)
-  std::string arch = "unet";  ///< unet | compact (depth), posenet (pose); used when init_path is empty
+  std::string arch = "unet";  ///< unet | unet_lite | compact | unet_gn (depth), posenet (pose); used when init_path is empty
   int base_width = 16;
-  int poolings = 3;        ///< unet / compact
+  int poolings = 3;        ///< unet / unet_lite / compact / unet_gn
   int width = 160;         ///< model input size, pixels (sides divisible by 2^poolings)
   int height = 120;
   /// Interpreter and script; empty script = search: $PADEPTH_MAKE_MODELS, then

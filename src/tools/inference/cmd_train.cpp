@@ -21,8 +21,9 @@ int runTrain(const std::vector<std::string>& args) {
            "PDA; naive: RGB + naive pose channels; cpp: RGB + CPP; clip: RGB + CPP-Clip; both: CPP + PDA; "
            "blind: CPP map alone",
            "", true)
-      .option("arch", "unet|compact|unet_gn",
-              "make the initial model with scripts/make_models.py (instead of --init); unet_gn: GroupNorm")
+      .option("arch", "unet|unet_lite|compact|unet_gn",
+              "make the initial model with scripts/make_models.py (instead of --init); unet_lite: a cheaper "
+              "decoder (1x1 reductions before upsampling); unet_gn: GroupNorm")
       .option("poolings", "N", "2x2 poolings of the UNet (with --arch; sides must divide by 2^N)", "3")
       .option("depth-range", "MIN,MAX",
               "depth range of the model in metres, written into its contract (default: the initial model's, "
@@ -58,7 +59,7 @@ int runTrain(const std::vector<std::string>& args) {
   }
   const bool has_init = p.isSet("init"), has_arch = p.isSet("arch");
   if (!o.resume && has_init == has_arch) {
-    throw cli::UsageError("give exactly one of --init MODEL.pt or --arch unet|compact|unet_gn");
+    throw cli::UsageError("give exactly one of --init MODEL.pt or --arch unet|unet_lite|compact|unet_gn");
   }
   if (has_init) {
     // Fine-tuning keeps the parent's contract: input size, pose encoding, ceiling and depth range.
@@ -71,8 +72,9 @@ int runTrain(const std::vector<std::string>& args) {
   }
   if (has_arch) {
     o.model.arch = p.str("arch");
-    if (o.model.arch != "unet" && o.model.arch != "compact" && o.model.arch != "unet_gn") {
-      throw cli::UsageError("--arch must be unet, compact or unet_gn (pose regressors: padepth train-pose)");
+    if (o.model.arch != "unet" && o.model.arch != "unet_lite" && o.model.arch != "compact" &&
+        o.model.arch != "unet_gn") {
+      throw cli::UsageError("--arch must be unet, unet_lite, compact or unet_gn (pose regressors: padepth train-pose)");
     }
   }
   o.model.poolings = train_cli::positive(p, "poolings", 1);
