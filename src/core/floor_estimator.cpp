@@ -3,9 +3,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include <Eigen/Eigenvalues>
+#include <opencv2/imgproc.hpp>
 
 #include "pose_aware_depth/core/error.h"
 #include "pose_aware_depth/core/rgbd_sample.h"
@@ -51,7 +53,43 @@ void checkFrame(const FloorFrame& f, std::size_t i) {
                      "); re-orthonormalise the rotation first");
 }
 
-void addFramePoints(const FloorFrame& f, const FloorEstimatorOptions& o, Cloud* cloud) {
+// Inverse depth averaged over the valid pixels of a (2 r + 1)^2 box (options.smooth_px); pixels
+// that were invalid stay NaN.
+cv::Mat smoothedDepth(const cv::Mat& depth, const FloorEstimatorOptions& o) {
+  cv::Mat inv(depth.size(), CV_32FC1), valid(depth.size(), CV_32FC1);
+  for (int v = 0; v < depth.rows; ++v) {
+    const float* d = depth.ptr<float>(v);
+    float* i = inv.ptr<float>(v);
+    float* m = valid.ptr<float>(v);
+    for (int u = 0; u < depth.cols; ++u) {
+      const bool ok = std::isfinite(d[u]) && d[u] >= o.min_depth_m && d[u] <= o.max_depth_m && d[u] > 0;
+      i[u] = ok ? 1.0f / d[u] : 0.0f;
+      m[u] = ok ? 1.0f : 0.0f;
+    }
+  }
+  const cv::Size box(2 * o.smooth_px + 1, 2 * o.smooth_px + 1);
+  cv::Mat inv_sum, count;
+  cv::boxFilter(inv, inv_sum, CV_32F, box, cv::Point(-1, -1), false, cv::BORDER_CONSTANT);
+  cv::boxFilter(valid, count, CV_32F, box, cv::Point(-1, -1), false, cv::BORDER_CONSTANT);
+  cv::Mat out(depth.size(), CV_32FC1, cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
+  for (int v = 0; v < depth.rows; ++v) {
+    const float* m = valid.ptr<float>(v);
+    const float* s = inv_sum.ptr<float>(v);
+    const float* c = count.ptr<float>(v);
+    float* z = out.ptr<float>(v);
+    for (int u = 0; u < depth.cols; ++u)
+      if (m[u] > 0.0f && s[u] > 0.0f) z[u] = c[u] / s[u];
+  }
+  return out;
+}
+
+void addFramePoints(const FloorFrame& frame, const FloorEstimatorOptions& o, Cloud* cloud) {
+  FloorFrame smoothed;
+  if (o.smooth_px > 0) {
+    smoothed = frame;
+    smoothed.depth = smoothedDepth(frame.depth, o);
+  }
+  const FloorFrame& f = o.smooth_px > 0 ? smoothed : frame;
   const int W = f.depth.cols, H = f.depth.rows;
   const int step = o.normal_step_px > 0 ? o.normal_step_px : std::max(2, W / 40);
   const double budget = std::max(1, o.max_points_per_frame);
@@ -280,9 +318,9 @@ PlaneSearch findHorizontalPlanes(const Cloud& c, const Eigen::Vector3d& up, cons
 
 FloorEstimate estimateFloor(const std::vector<FloorFrame>& frames, const FloorEstimatorOptions& o) {
   if (frames.empty()) throw InputError("floor estimator: no frames given");
-  if (!(o.inlier_distance_m > 0.0) || !(o.max_depth_m > o.min_depth_m) || o.max_frames < 1)
-    throw InputError("floor estimator: options need inlier_distance_m > 0, max_depth_m > min_depth_m and "
-                     "max_frames >= 1");
+  if (!(o.inlier_distance_m > 0.0) || !(o.max_depth_m > o.min_depth_m) || o.max_frames < 1 || o.smooth_px < 0)
+    throw InputError("floor estimator: options need inlier_distance_m > 0, max_depth_m > min_depth_m, "
+                     "max_frames >= 1 and smooth_px >= 0");
   for (std::size_t i = 0; i < frames.size(); ++i) checkFrame(frames[i], i);
   const bool single = frames.size() == 1;
   const std::string fix =

@@ -2,50 +2,18 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdint>
 #include <iomanip>
 #include <sstream>
 #include <vector>
 
-#include <Eigen/Eigenvalues>
-
 #include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/floor_estimator.h"
 
 namespace pose_aware_depth {
 
 namespace {
 
 constexpr double kDeg = M_PI / 180.0;
-// A point under the floor is impossible, one above it is furniture (floor_alignment.cpp, same weight).
-constexpr int kViolatorWeight = 3;
-
-struct Point {
-  Eigen::Vector3d p;
-  double band;  // inlier half-width at this depth, m
-};
-
-std::uint64_t nextRandom(std::uint64_t& state) {
-  std::uint64_t z = (state += 0x9E3779B97F4A7C15ULL);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-  return z ^ (z >> 31);
-}
-
-// MSAC: an inlier gains 1 - (dist / band)^2, so that of two planes with the same inliers the closer
-// one wins (a plane tilted through the floor and the foot of a wall would otherwise tie with it).
-double score(const std::vector<Point>& pts, const Eigen::Vector3d& n, double d) {
-  double s = 0;
-  for (const Point& q : pts) {
-    const double dist = n.dot(q.p) - d;  // > 0: beyond the plane, under the floor
-    if (std::abs(dist) <= q.band) {
-      const double r = dist / q.band;
-      s += 1.0 - r * r;
-    } else if (dist > q.band) {
-      s -= kViolatorWeight;
-    }
-  }
-  return s;
-}
 
 double median(std::vector<double> v) {
   if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
@@ -85,120 +53,74 @@ FloorObservation observeFloor(const cv::Mat& depth, const CameraIntrinsics& k, c
   if (!(std::isfinite(prior.pitch) && std::isfinite(prior.roll) && std::isfinite(prior.height))) {
     throw InputError("pose self-check: the pose prior is not finite; give a pitch, roll and height");
   }
-  if (!(opt.max_angle_deg > 0 && opt.max_angle_deg < 90 && opt.inlier_m >= 0 && opt.inlier_rel >= 0 &&
-        opt.inlier_m + opt.inlier_rel > 0 && opt.min_depth_m >= 0 && opt.max_depth_m > opt.min_depth_m &&
-        opt.hypotheses > 0 && opt.min_height_m >= 0)) {
-    throw InputError("pose self-check options: need 0 < max_angle_deg < 90, inlier_m, inlier_rel >= 0 (not both 0), "
-                     "0 <= min_depth_m < max_depth_m, hypotheses > 0 and min_height_m >= 0");
+  if (!(opt.max_angle_deg > 0 && opt.max_angle_deg < 90 && opt.inlier_m > 0 && opt.min_depth_m >= 0 &&
+        opt.max_depth_m > opt.min_depth_m && opt.min_height_m >= 0 && opt.smooth_px >= 0 &&
+        opt.min_support_fraction >= 0)) {
+    throw InputError("pose self-check options: need 0 < max_angle_deg < 90, inlier_m > 0, "
+                     "0 <= min_depth_m < max_depth_m, min_height_m >= 0, smooth_px >= 0 and "
+                     "min_support_fraction >= 0");
   }
   FloorObservation res;
   const Eigen::Vector3d g = gravityFromPitchRoll(prior.pitch, prior.roll);
-  const int w = depth.cols, h = depth.rows;
-  const int stride = std::max(1, static_cast<int>(std::floor(std::sqrt(w * static_cast<double>(h) / 4000.0))));
-  const double grid = std::ceil(static_cast<double>(w) / stride) * std::ceil(static_cast<double>(h) / stride);
+  FloorEstimatorOptions eo;
+  eo.min_depth_m = opt.min_depth_m;
+  eo.max_depth_m = opt.max_depth_m;
+  eo.up_hint = -g;
+  eo.max_up_angle_deg = opt.max_angle_deg;
+  eo.inlier_distance_m = opt.inlier_m;
+  eo.smooth_px = opt.smooth_px;
+
   // Only pixels below the prior's horizon: the ceiling and upper walls can never be floor, and the
-  // floor's share of the candidates (so the chance that a random triple lies on it) rises.
-  std::vector<Point> pts;
-  pts.reserve(static_cast<std::size_t>(grid));
-  for (int v = 0; v < h; v += stride) {
-    const float* row = depth.ptr<float>(v);
-    const double ry = (v - k.cy) / k.fy;
-    for (int u = 0; u < w; u += stride) {
-      const double z = row[u];
-      if (!std::isfinite(z) || z < opt.min_depth_m || z > opt.max_depth_m) continue;
-      const Eigen::Vector3d r((u - k.cx) / k.fx, ry, 1.0);
-      if (!(g.dot(r) > 0)) continue;
-      pts.push_back({z * r, opt.inlier_m + opt.inlier_rel * z});
+  // floor's share of the estimator's points rises. The candidates are counted on the estimator's grid.
+  const int w = depth.cols, h = depth.rows;
+  const int stride =
+      std::max(1, static_cast<int>(std::floor(std::sqrt(w * static_cast<double>(h) / eo.max_points_per_frame))));
+  const double grid = std::ceil(static_cast<double>(w) / stride) * std::ceil(static_cast<double>(h) / stride);
+  cv::Mat below(depth.size(), CV_32FC1, cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
+  for (int v = 0; v < h; ++v) {
+    const float* in = depth.ptr<float>(v);
+    float* out = below.ptr<float>(v);
+    const double s_row = g.y() * (v - k.cy) / k.fy + g.z();
+    for (int u = 0; u < w; ++u) {
+      if (!(g.x() * (u - k.cx) / k.fx + s_row > 0)) continue;
+      const float z = in[u];
+      out[u] = z;
+      if (v % stride == 0 && u % stride == 0 && std::isfinite(z) && z >= opt.min_depth_m && z <= opt.max_depth_m) {
+        ++res.candidates;
+      }
     }
   }
-  res.candidates = static_cast<int>(pts.size());
   res.min_support = std::max(10, static_cast<int>(std::ceil(opt.min_support_fraction * grid)));
   if (res.candidates < res.min_support) {
     res.reason = "only " + std::to_string(res.candidates) + " valid pixels below the prior's horizon (need " +
                  std::to_string(res.min_support) + "): the view shows no floor";
     return res;
   }
-
-  std::vector<Point> sample;
-  const std::size_t step = std::max<std::size_t>(1, pts.size() / 600);
-  for (std::size_t i = 0; i < pts.size(); i += step) sample.push_back(pts[i]);
-  const double cos_max = std::cos(opt.max_angle_deg * kDeg);
-  std::uint64_t state = 0x5E1FC4ECULL;
-  Eigen::Vector3d best_n = Eigen::Vector3d::Zero();
-  double best_d = 0.0;
-  double best = -std::numeric_limits<double>::infinity();
-  for (int t = 0; t < opt.hypotheses; ++t) {
-    const Eigen::Vector3d& a = sample[nextRandom(state) % sample.size()].p;
-    const Eigen::Vector3d& b = sample[nextRandom(state) % sample.size()].p;
-    const Eigen::Vector3d& c = sample[nextRandom(state) % sample.size()].p;
-    Eigen::Vector3d n = (b - a).cross(c - a);
-    const double len = n.norm();
-    if (!(len > 1e-9)) continue;
-    n /= len;
-    if (n.dot(g) < 0) n = -n;
-    if (n.dot(g) < cos_max) continue;
-    const double d = n.dot(a);
-    if (!(d >= opt.min_height_m)) continue;
-    const double sc = score(sample, n, d);
-    if (sc > best) best = sc, best_n = n, best_d = d;
-  }
-  if (best == -std::numeric_limits<double>::infinity()) {
-    res.reason = "no plane within " + fmt(opt.max_angle_deg, 0) + " deg of the prior's gravity fits the prediction";
+  eo.min_floor_points = res.min_support;
+  eo.manual_fix = "this frame gives no floor observation (the camera may face a wall, or the view shows no floor)";
+  FloorEstimate e;
+  try {
+    e = estimateFloorSingleFrame(below, k, eo);
+  } catch (const InputError& err) {
+    res.reason = err.what();
     return res;
   }
-
-  // Weighted least squares (smallest principal axis of the inliers, Tukey weights (1 - (dist /
-  // band)^2)^2), alternating with the inlier set.
-  Eigen::Vector3d n = best_n;
-  double d = best_d;
-  int support = 0;
-  double sum_r2 = 0.0;
-  // The band narrows over the iterations: surfaces just above the floor (skirting, low furniture,
-  // a wall's foot) fall out once the plane is close.
-  constexpr int kIterations = 7;
-  const double narrow[kIterations] = {1.0, 1.0, 0.6, 0.4, 0.3, 0.3, 1.0};
-  for (int iter = 0; iter < kIterations; ++iter) {
-    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-    Eigen::Matrix3d second = Eigen::Matrix3d::Zero();
-    double sw = 0.0;
-    support = 0;
-    sum_r2 = 0.0;
-    for (const Point& q : pts) {
-      const double dist = n.dot(q.p) - d;
-      const double band = narrow[iter] * q.band;
-      if (std::abs(dist) > band) continue;
-      ++support;
-      sum_r2 += dist * dist;
-      const double r = dist / band;
-      const double wt = (1.0 - r * r) * (1.0 - r * r) / (band * band);
-      sw += wt;
-      mean += wt * q.p;
-      second += wt * q.p * q.p.transpose();
-    }
-    if (support < 3 || !(sw > 0) || iter == kIterations - 1) break;  // the last pass: support, residual
-    mean /= sw;
-    const Eigen::Matrix3d cov = second / sw - mean * mean.transpose();
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
-    Eigen::Vector3d m = eig.eigenvectors().col(0);
-    if (m.dot(g) < 0) m = -m;
-    if (!(m.dot(g) >= cos_max) || !std::isfinite(m.norm())) break;  // keep the last plane within the cone
-    n = m.normalized();
-    d = n.dot(mean);
-  }
-  res.support = support;
-  if (support < res.min_support) {
-    res.reason = "only " + std::to_string(support) + " pixels support a floor plane (need " +
+  res.support = e.inliers;
+  if (res.support < res.min_support) {
+    res.reason = "only " + std::to_string(res.support) + " pixels support a floor plane (need " +
                  std::to_string(res.min_support) + "): the camera may face a wall, or the view shows no floor";
     return res;
   }
-  if (!(d >= opt.min_height_m)) {
+  const CameraPose floor = poseFromFloor(e, Eigen::Isometry3d::Identity());
+  if (!(floor.height >= opt.min_height_m)) {
     res.reason = "the fitted floor plane is less than min_height_m below the camera";
     return res;
   }
-  res.gravity = n;
-  pitchRollFromGravity(n, &res.pitch, &res.roll);
-  res.height = d;
-  res.residual_m = std::sqrt(sum_r2 / support);
+  res.gravity = -e.up.normalized();
+  res.pitch = floor.pitch;
+  res.roll = floor.roll;
+  res.height = floor.height;
+  res.residual_m = e.residual_m;
   res.ok = true;
   return res;
 }

@@ -23,15 +23,15 @@
 #include "pose_aware_depth/core/error.h"
 #include "pose_aware_depth/core/render.h"
 #include "pose_aware_depth/core/scene.h"
+#include "support/synthetic_floor.h"
 
 namespace pad = pose_aware_depth;
 namespace fs = std::filesystem;
 
 namespace {
 
-constexpr double kDeg = M_PI / 180.0;
-
-double unit(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
+using pad::test_support::kDeg;
+using pad::test_support::unit;
 
 struct TruthFrame {
   cv::Mat rgb, depth;             // R, G, B; metres, NaN invalid

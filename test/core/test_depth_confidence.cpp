@@ -8,24 +8,12 @@
 #include "pose_aware_depth/core/camera_pose.h"
 #include "pose_aware_depth/core/depth_confidence.h"
 #include "pose_aware_depth/core/error.h"
+#include "support/synthetic_floor.h"
 
 namespace pad = pose_aware_depth;
 
-namespace {
-constexpr double kDeg = M_PI / 180.0;
-
-// The floor's z-depth h / s at each pixel of a camera pitched `pitch` (NaN where the ray does not go down).
-cv::Mat floorDepth(const pad::CameraIntrinsics& k, const pad::CameraPose& p) {
-  const Eigen::Vector3d g = pad::gravityFromPitchRoll(p.pitch, p.roll);
-  cv::Mat d(k.height, k.width, CV_32FC1);
-  for (int v = 0; v < k.height; ++v)
-    for (int u = 0; u < k.width; ++u) {
-      const double s = g.dot(Eigen::Vector3d((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0));
-      d.at<float>(v, u) = s > 0 ? static_cast<float>(p.height / s) : std::numeric_limits<float>::quiet_NaN();
-    }
-  return d;
-}
-}  // namespace
+using pad::test_support::floorDepth;
+using pad::test_support::kDeg;
 
 TEST(DepthConfidence, FloorRangeAndFlipFactors) {
   const pad::CameraIntrinsics k = pad::CameraIntrinsics::centred(40, 30, 35.0);

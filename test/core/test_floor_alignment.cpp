@@ -14,48 +14,18 @@
 #include "pose_aware_depth/core/floor_alignment.h"
 #include "pose_aware_depth/core/render.h"
 #include "pose_aware_depth/core/scene.h"
+#include "support/synthetic_floor.h"
 
 namespace pad = pose_aware_depth;
 
 namespace {
 
-constexpr double kDeg = M_PI / 180.0;
-
-double unit(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
-double uniform(std::mt19937_64& rng, double a, double b) { return a + (b - a) * unit(rng); }
-double gauss(std::mt19937_64& rng) {
-  const double u1 = std::max(1e-12, unit(rng)), u2 = unit(rng);
-  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
-}
-
-struct RoomFrame {
-  cv::Mat depth;  // ground truth z-depth, m
-  pad::CameraIntrinsics k;
-  pad::CameraPose pose;
-};
-
-// A furnished generated room seen from a free position, camera pitched 60-100 deg, roll +-8 deg.
-RoomFrame renderRoom(int scene_id, std::mt19937_64& rng) {
-  const pad::Scene s = pad::makeScene(16, scene_id);
-  const Eigen::AlignedBox3d b = pad::sceneFreeBounds(s);
-  RoomFrame f;
-  f.k = pad::CameraIntrinsics::centred(160, 120, 130.0);
-  for (int tries = 0; tries < 100000; ++tries) {
-    Eigen::Vector3d p(uniform(rng, b.min().x(), b.max().x()), uniform(rng, b.min().y(), b.max().y()),
-                      uniform(rng, 0.6, 1.8));
-    if (!pad::isCameraPositionFree(s, p, 0.3)) continue;
-    const double yaw = uniform(rng, -M_PI, M_PI), pitch = uniform(rng, 60, 100) * kDeg,
-                 roll = uniform(rng, -8, 8) * kDeg;
-    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    T.linear() = pad::worldFromCameraRotation(yaw, pitch, roll);
-    T.translation() = p;
-    f.depth = pad::renderFrame(s, f.k, T).depth;
-    f.pose = pad::poseFromWorldTransform(T);
-    return f;
-  }
-  ADD_FAILURE() << "no free camera position in scene " << scene_id;
-  return f;
-}
+using pad::test_support::floorDepth;
+using pad::test_support::gauss;
+using pad::test_support::kDeg;
+using pad::test_support::renderRoom;
+using pad::test_support::RoomFrame;
+using pad::test_support::uniform;
 
 // raw = c * depth * exp(sigma * N(0, 1)) (relative depth) or a / (depth * noise) + b (inverse).
 cv::Mat relativeFrom(const cv::Mat& depth, pad::DepthOutputKind kind, double c, double b, double sigma,
@@ -83,19 +53,6 @@ double absRel(const cv::Mat& pred, const cv::Mat& gt) {
     }
   }
   return n ? sum / n : std::numeric_limits<double>::quiet_NaN();
-}
-
-// Floor depth h / s of a pose at each pixel (NaN on rays that do not go down).
-cv::Mat floorDepth(const pad::CameraIntrinsics& k, const pad::CameraPose& pose) {
-  const Eigen::Vector3d g = pad::gravityFromPitchRoll(pose.pitch, pose.roll);
-  cv::Mat d(k.height, k.width, CV_32FC1);
-  for (int v = 0; v < k.height; ++v) {
-    for (int u = 0; u < k.width; ++u) {
-      const double s = g.dot(Eigen::Vector3d((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0));
-      d.at<float>(v, u) = s > 0 ? static_cast<float>(pose.height / s) : std::numeric_limits<float>::quiet_NaN();
-    }
-  }
-  return d;
 }
 
 }  // namespace

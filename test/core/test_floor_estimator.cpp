@@ -14,37 +14,19 @@
 #include "pose_aware_depth/core/floor_estimator.h"
 #include "pose_aware_depth/core/render.h"
 #include "pose_aware_depth/core/scene.h"
+#include "support/synthetic_floor.h"
 
 namespace pad = pose_aware_depth;
 
 namespace {
 
-constexpr double kDeg = M_PI / 180.0;
-
-double unit(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
+using pad::test_support::floorFraction;
+using pad::test_support::kDeg;
+using pad::test_support::poseAt;
+using pad::test_support::unit;
 
 // A Kinect-like field of view (fx = 585 at 640 px) at 160 x 120.
 pad::CameraIntrinsics smallKinect() { return pad::CameraIntrinsics::centred(160, 120, 146.25); }
-
-Eigen::Isometry3d poseAt(const Eigen::Vector3d& p, double yaw, double pitch, double roll) {
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = pad::worldFromCameraRotation(yaw, pitch, roll);
-  T.translation() = p;
-  return T;
-}
-
-/// Share of pixels whose depth lands on the floor (world z within 1 mm of 0).
-double floorFraction(const cv::Mat& depth, const pad::CameraIntrinsics& k, const Eigen::Isometry3d& T) {
-  int n = 0;
-  for (int v = 0; v < depth.rows; ++v)
-    for (int u = 0; u < depth.cols; ++u) {
-      const double z = depth.at<float>(v, u);
-      if (!std::isfinite(z)) continue;
-      const Eigen::Vector3d p = T * Eigen::Vector3d(z * (u - k.cx) / k.fx, z * (v - k.cy) / k.fy, z);
-      n += std::abs(p.z()) < 1e-3;
-    }
-  return static_cast<double>(n) / (depth.rows * depth.cols);
-}
 
 double wrapAngle(double a) { return std::atan2(std::sin(a), std::cos(a)); }
 

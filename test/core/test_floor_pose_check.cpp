@@ -14,31 +14,20 @@
 #include "pose_aware_depth/core/floor_pose_check.h"
 #include "pose_aware_depth/core/render.h"
 #include "pose_aware_depth/core/scene.h"
+#include "support/synthetic_floor.h"
 
 namespace pad = pose_aware_depth;
 
 namespace {
 
-constexpr double kDeg = M_PI / 180.0;
+using pad::test_support::floorFraction;
+using pad::test_support::kDeg;
 
 struct View {
   cv::Mat depth;
   pad::CameraIntrinsics k;
   pad::CameraPose truth;
 };
-
-/// Share of pixels whose depth lands on the floor (world z within 1 mm of 0).
-double floorFraction(const cv::Mat& depth, const pad::CameraIntrinsics& k, const Eigen::Isometry3d& T) {
-  int n = 0;
-  for (int v = 0; v < depth.rows; ++v)
-    for (int u = 0; u < depth.cols; ++u) {
-      const double z = depth.at<float>(v, u);
-      if (!std::isfinite(z)) continue;
-      const Eigen::Vector3d p = T * Eigen::Vector3d(z * (u - k.cx) / k.fx, z * (v - k.cy) / k.fy, z);
-      n += std::abs(p.z()) < 1e-3;
-    }
-  return static_cast<double>(n) / (depth.rows * depth.cols);
-}
 
 /// Eight views of a furnished room from free positions, pitch 55 .. 90 deg, roll -12 .. 12 deg,
 /// heights 0.9 .. 1.6 m, each with at least 10 % of its pixels on the floor (a floor out of view

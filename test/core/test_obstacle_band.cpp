@@ -14,12 +14,14 @@
 #include "pose_aware_depth/core/obstacle_band.h"
 #include "pose_aware_depth/core/render.h"
 #include "pose_aware_depth/core/scene.h"
+#include "support/synthetic_floor.h"
 
 namespace pad = pose_aware_depth;
 
 namespace {
 
-constexpr double kDeg = M_PI / 180.0;
+using pad::test_support::kDeg;
+using pad::test_support::poseAt;
 constexpr float kInf = std::numeric_limits<float>::infinity();
 
 // The shipped models' resolution and the synthetic camera's focal length scaled to it.
@@ -32,13 +34,6 @@ struct View {
   pad::RenderedFrame frame;
   double yaw = 0.0;
 };
-
-Eigen::Isometry3d poseAt(const Eigen::Vector3d& p, double yaw, double pitch, double roll) {
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = pad::worldFromCameraRotation(yaw, pitch, roll);
-  T.translation() = p;
-  return T;
-}
 
 /// A free camera position at `height` in the scene (deterministic rejection sampling).
 Eigen::Vector3d freePosition(const pad::Scene& s, double height, std::uint64_t seed) {

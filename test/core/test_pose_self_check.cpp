@@ -16,74 +16,37 @@
 #include "pose_aware_depth/core/pose_self_check.h"
 #include "pose_aware_depth/core/render.h"
 #include "pose_aware_depth/core/scene.h"
+#include "support/synthetic_floor.h"
 
 namespace pad = pose_aware_depth;
 
 namespace {
 
-constexpr double kDeg = M_PI / 180.0;
+using pad::test_support::kDeg;
+using pad::test_support::RoomFrame;
 
-double unit(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
-double uniform(std::mt19937_64& rng, double a, double b) { return a + (b - a) * unit(rng); }
-double gauss(std::mt19937_64& rng) {
-  const double u1 = std::max(1e-12, unit(rng)), u2 = unit(rng);
-  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
-}
-
-struct RoomFrame {
-  cv::Mat depth;
-  pad::CameraIntrinsics k;
-  pad::CameraPose pose;
-};
-
-// A furnished generated room from a free position, camera pitched 65-95 deg, roll +-6 deg.
+// A furnished generated room from a free position, camera pitched 65-95 deg, roll +-6 deg, height
+// 0.8-1.7 m, with at least 15 % of the pixels on the floor in the model's range (random free
+// positions often face a wall or a cupboard at arm's length).
 RoomFrame renderRoom(int scene_id, std::mt19937_64& rng) {
-  const pad::Scene s = pad::makeScene(21, scene_id);
-  const Eigen::AlignedBox3d b = pad::sceneFreeBounds(s);
-  RoomFrame f;
-  f.k = pad::CameraIntrinsics::centred(160, 120, 130.0);
-  for (int tries = 0; tries < 100000; ++tries) {
-    Eigen::Vector3d p(uniform(rng, b.min().x(), b.max().x()), uniform(rng, b.min().y(), b.max().y()),
-                      uniform(rng, 0.8, 1.7));
-    if (!pad::isCameraPositionFree(s, p, 0.3)) continue;
-    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    T.linear() = pad::worldFromCameraRotation(uniform(rng, -M_PI, M_PI), uniform(rng, 65, 95) * kDeg,
-                                              uniform(rng, -6, 6) * kDeg);
-    T.translation() = p;
-    f.depth = pad::renderFrame(s, f.k, T).depth;
-    f.pose = pad::poseFromWorldTransform(T);
-    // Keep views that show some floor in the model's range (random free positions often face a
-    // wall or a cupboard at arm's length): at least 15 % of the pixels on it.
-    const Eigen::Vector3d g = pad::gravityFromPitchRoll(f.pose.pitch, f.pose.roll);
-    int on_floor = 0;
-    for (int v = 0; v < f.depth.rows; ++v) {
-      for (int u = 0; u < f.depth.cols; ++u) {
-        const double z = f.depth.at<float>(v, u);
-        if (!(z >= 1.0 && z <= 10.0)) continue;
-        const Eigen::Vector3d P = z * Eigen::Vector3d((u - f.k.cx) / f.k.fx, (v - f.k.cy) / f.k.fy, 1.0);
-        on_floor += std::abs(g.dot(P) - f.pose.height) < 0.02 ? 1 : 0;
-      }
-    }
-    if (on_floor < 0.15 * f.depth.rows * f.depth.cols) continue;
-    return f;
-  }
-  ADD_FAILURE() << "no free camera position in scene " << scene_id;
-  return f;
-}
-
-cv::Mat noisy(const cv::Mat& depth, double sigma, std::mt19937_64& rng) {
-  cv::Mat d = depth.clone();
-  for (int i = 0; i < d.rows * d.cols; ++i) d.at<float>(i) *= static_cast<float>(std::exp(sigma * gauss(rng)));
-  return d;
+  pad::test_support::RoomViewOptions o;
+  o.scene_seed = 21;
+  o.min_height_m = 0.8;
+  o.max_height_m = 1.7;
+  o.min_pitch_deg = 65.0;
+  o.max_pitch_deg = 95.0;
+  o.max_abs_roll_deg = 6.0;
+  o.min_floor_fraction = 0.15;
+  return pad::test_support::renderRoom(scene_id, rng, o);
 }
 
 }  // namespace
 
 // The true floor from a prior that is off by 10 deg in pitch, -4 deg in roll and +0.3 m in height
 // (the fit must not take the prior's plane), 3 % depth noise, 12 rooms with a visible floor.
-// Measured: median error 0.79 deg and 0.024 m, 9 of 12 views within 2 deg; the others 3-15 deg off
-// (furniture and the feet of walls near the floor plane win the fit). Single frames are therefore
-// never judged alone: PoseSelfCheck takes medians over a window. Bounds: the median error 1.5 deg /
+// Measured (the floor estimator with smooth_px 2): median error 0.23 deg and 0.005 m, 12 of 12 views
+// within 2 deg. Single frames are still never judged alone (furniture and the feet of walls can win
+// a frame's fit): PoseSelfCheck takes medians over a window. Bounds: the median error 1.5 deg /
 // 0.05 m, at least 8 of 12 views within 2 deg.
 TEST(PoseSelfCheck, ObservedFloorIsTheTrueOneWhateverThePrior) {
   std::mt19937_64 rng(5);
@@ -95,7 +58,7 @@ TEST(PoseSelfCheck, ObservedFloorIsTheTrueOneWhateverThePrior) {
     wrong.pitch += 10.0 * kDeg;
     wrong.roll -= 4.0 * kDeg;
     wrong.height += 0.3;
-    const pad::FloorObservation o = pad::observeFloor(noisy(f.depth, 0.03, rng), f.k, wrong);
+    const pad::FloorObservation o = pad::observeFloor(pad::test_support::withLogNoise(f.depth, 0.03, rng), f.k, wrong);
     ASSERT_TRUE(o.ok) << "scene " << scene << ": " << o.reason;
     EXPECT_GE(o.support, o.min_support);
     EXPECT_NEAR(o.gravity.norm(), 1.0, 1e-9);

@@ -12,21 +12,15 @@
 #include "pose_aware_depth/core/error.h"
 #include "pose_aware_depth/core/render.h"
 #include "pose_aware_depth/core/scene.h"
+#include "support/synthetic_floor.h"
 
 namespace pad = pose_aware_depth;
 
 namespace {
 
-constexpr double kDeg = M_PI / 180.0;
-
-double unit(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
-
-Eigen::Isometry3d poseAt(const Eigen::Vector3d& p, double yaw, double pitch, double roll) {
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = pad::worldFromCameraRotation(yaw, pitch, roll);
-  T.translation() = p;
-  return T;
-}
+using pad::test_support::kDeg;
+using pad::test_support::poseAt;
+using pad::test_support::unit;
 
 /// A free camera position in the scene (rejection sampling in sceneFreeBounds).
 Eigen::Vector3d freePosition(const pad::Scene& s, double clearance, std::mt19937_64& rng) {

@@ -14,12 +14,14 @@
 #include "pose_aware_depth/core/error.h"
 #include "pose_aware_depth/core/pose_bins.h"
 #include "pose_aware_depth/core/subset_sampler.h"
+#include "support/synthetic_floor.h"
 
 namespace pad = pose_aware_depth;
 
 namespace {
 
-constexpr double kDeg = M_PI / 180.0;
+using pad::test_support::kDeg;
+using pad::test_support::unit;
 
 pad::PoseSample row(std::int64_t id, double pitch_deg, double roll_deg, double height_m,
                     int scene = 0) {
@@ -31,9 +33,6 @@ pad::PoseSample row(std::int64_t id, double pitch_deg, double roll_deg, double h
   s.roll = roll_deg * kDeg;
   return s;
 }
-
-// Portable uniform double in [0, 1) for building fixtures.
-double unit(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
 
 // A biased pool like a natural capture: pitch ~ 90 deg with a long tail, roll small, height ~1.5 m.
 std::vector<pad::PoseSample> biasedPool(int n, std::uint64_t seed) {

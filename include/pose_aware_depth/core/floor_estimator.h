@@ -59,6 +59,12 @@ struct FloorEstimatorOptions {
   /// Neighbour distance for normals, pixels; 0: max(2, width / 40) (a wide baseline: Kinect-like depth
   /// noise of ~1 cm at 2.5 m tilts normals from closer neighbours out of the horizontal cone).
   int normal_step_px = 0;
+  /// Box radius (pixels) over which inverse depth is averaged (valid pixels only) before points and
+  /// normals are taken; 0: off. For depth with pixel-independent noise of a few percent (a network's
+  /// prediction, a noisy sensor), where the neighbours' differences would otherwise be mostly noise and
+  /// the edge test would drop most pixels. Inverse depth is affine in (u, v) on a plane, so a plane
+  /// stays a plane away from its edges.
+  int smooth_px = 0;
   double cluster_angle_deg = 12.0;     ///< cone of a normal cluster
   int cluster_hypotheses = 200;        ///< RANSAC draws per cluster
   int max_clusters = 8;

@@ -3,15 +3,14 @@
 // depth prediction shows: a wrong fixed_height_m, a mis-mounted IMU (its tf) or a floor_frame at the
 // wrong height makes every depth the node publishes wrong, and nothing else in the pipeline notices.
 //
-// observeFloor: one frame. The prediction (metres, any resolution, with its intrinsics) is
-// back-projected to points P = z K^-1 (u, v, 1) in the camera optical frame. A robust plane fit
-// (hypotheses from point triples, scored on a subsample, then least squares on the inliers) finds the
-// floor: its normal n (pointing down, the image's gravity) and its distance d (the camera height the
-// image says). Like the floor alignment (floor_alignment.h), it uses that nothing lies under the
-// floor: a hypothesis that leaves points beyond it (under the floor) pays 3 per such point and wins 1
-// per inlier, so a table top (the whole floor under it) loses to the floor. Hypotheses whose normal
-// is farther than max_angle_deg from the prior's gravity (walls, the ceiling) are never considered,
-// so offsets up to that angle are measurable.
+// observeFloor: one frame. The prediction (metres, any resolution, with its intrinsics) is cut to the
+// pixels below the prior's horizon (the ceiling and upper walls can never be floor) and handed to the
+// single-frame floor estimator (floor_estimator.h) with the prior's gravity as its up hint: normal
+// clustering, horizontal planes, and the LOWEST one with enough support is the floor, so a table top
+// or a counter (the floor under it) does not win. Directions farther than max_angle_deg from the
+// prior's gravity (walls, the ceiling) are never taken for up, so offsets up to that angle are
+// measurable. The floor's normal n (pointing down, the image's gravity) and its distance (the camera
+// height the image says) are the observation.
 //
 // PoseSelfCheck: a window of frames (window_s of stamp time). The medians over the window of the
 // per-frame differences prior - image (pitch, roll: deg; height: m) are the disagreement; any above
@@ -35,18 +34,21 @@
 namespace pose_aware_depth {
 
 struct FloorObservationOptions {
-  /// Plane hypotheses whose normal is farther than this from the prior's gravity are rejected, deg.
+  /// Up candidates farther than this from the prior's gravity are rejected, deg (the estimator's
+  /// max_up_angle_deg).
   double max_angle_deg = 30.0;
-  /// A point is on the plane within inlier_m + inlier_rel * z (m; z its depth): predictions are
-  /// noisier far away.
+  /// Half-width of the floor's height window, m (the estimator's inlier_distance_m). A floor point's
+  /// height h' = z (g . K^-1 (u, v, 1)) moves by h' * (relative depth error), about 4 cm at 1.4 m for
+  /// a 3 % error, whatever its distance.
   double inlier_m = 0.05;
-  double inlier_rel = 0.05;
   /// Fewest inliers, as a fraction of the candidate grid; below it the frame gives no observation.
   double min_support_fraction = 0.03;
   /// Depths outside this range are not used, m (the model's range: beyond it outputs clamp).
   double min_depth_m = 1.0;
   double max_depth_m = 10.0;
-  int hypotheses = 250;
+  /// The estimator's smooth_px: box radius over which the prediction's inverse depth is averaged
+  /// before normals are taken (predictions carry a few percent of pixel noise), pixels.
+  int smooth_px = 2;
   /// Planes nearer than this below the camera are not taken for the floor, m.
   double min_height_m = 0.1;
 };
@@ -59,10 +61,10 @@ struct FloorObservation {
   double pitch = std::numeric_limits<double>::quiet_NaN();
   double roll = std::numeric_limits<double>::quiet_NaN();
   double height = std::numeric_limits<double>::quiet_NaN();  ///< camera above the image's floor, m
-  int candidates = 0;    ///< finite grid points in the depth range
-  int support = 0;       ///< inliers of the final plane
+  int candidates = 0;    ///< finite grid points below the prior's horizon in the depth range
+  int support = 0;       ///< inliers of the floor plane (the estimator's grid points)
   int min_support = 0;   ///< the threshold in force
-  double residual_m = std::numeric_limits<double>::quiet_NaN();  ///< RMS inlier distance to the plane, m
+  double residual_m = std::numeric_limits<double>::quiet_NaN();  ///< RMS inlier height about the plane, m
 };
 
 /// depth: CV_32FC1 metres, NaN invalid, at `intrinsics`' size; prior: the pose the frame was given.
