@@ -1,6 +1,7 @@
 // Per-frame cost of the pose self-check's floor observation (at the default model size, 160x120) and
-// of the depth confidence (without the flipped forward, at 160x120 and 640x480), one thread, on a
-// rendered furnished room. The flipped forward of confidence_flip is one more network forward
+// of the depth confidence (without the flipped forward: at 160x120; at 640x480 per full-resolution
+// pixel; and, as the nodelet does it, at 160x120 resized to 640x480), one thread, on a rendered
+// furnished room. The flipped forward of confidence_flip is one more network forward
 // (inference_latency_ms in the nodelet's diagnostics), not measured here.
 //
 // Run: <build>/bench/bench_pose_check_confidence [--benchmark_repetitions=5 --benchmark_report_aggregates_only=true]
@@ -11,6 +12,7 @@
 
 #include "pose_aware_depth/core/camera_pose.h"
 #include "pose_aware_depth/core/depth_confidence.h"
+#include "pose_aware_depth/core/model_input.h"
 #include "pose_aware_depth/core/pose_self_check.h"
 #include "pose_aware_depth/core/render.h"
 #include "pose_aware_depth/core/scene.h"
@@ -63,9 +65,35 @@ void confidence(benchmark::State& state, int width, int height) {
 void BM_Confidence160x120(benchmark::State& s) { confidence(s, 160, 120); }
 void BM_Confidence640x480(benchmark::State& s) { confidence(s, 640, 480); }
 
+// The nodelet's way for a 640x480 camera and a 160x120 model: the confidence of the model-size
+// prediction, resized like the depth (depthToSource: bilinear into the crop, here the whole image),
+// then 0 where the published depth is invalid.
+void BM_Confidence160x120To640x480(benchmark::State& state) {
+  const Frame f = frame(160, 120);
+  const Frame full = frame(640, 480);
+  pad::ModelGeometry g;
+  g.source = full.k;
+  g.model = f.k;
+  g.crop = {0, 0, 640, 480};
+  g.width = 160;
+  g.height = 120;
+  cv::Mat c;
+  for (auto _ : state) {
+    c = pad::depthToSource(pad::depthConfidence(f.depth, f.k, &f.pose, cv::Mat()), g);
+    for (int v = 0; v < c.rows; ++v) {
+      float* p = c.ptr<float>(v);
+      const float* d = full.depth.ptr<float>(v);
+      for (int u = 0; u < c.cols; ++u)
+        if (!(std::isfinite(p[u]) && std::isfinite(d[u]))) p[u] = 0.0f;
+    }
+    benchmark::DoNotOptimize(c.data);
+  }
+}
+
 BENCHMARK(BM_ObserveFloor160x120)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Confidence160x120)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Confidence640x480)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Confidence160x120To640x480)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include <Eigen/Core>
+#include <opencv2/imgproc.hpp>
 
 #include "pose_aware_depth/core/error.h"
 
@@ -26,9 +27,10 @@ cv::Mat depthConfidence(const cv::Mat& depth, const CameraIntrinsics& k, const C
     throw InputError("depth confidence: the flipped prediction must be a 32-bit float map of the depth's size");
   }
   if (!(o.min_depth_m > 0 && o.max_depth_m > o.min_depth_m && o.range_margin > 0 && o.range_floor >= 0 &&
-        o.range_floor <= 1 && o.floor_scale > 0 && o.flip_scale > 0)) {
+        o.range_floor <= 1 && o.floor_scale > 0 && o.flip_scale > 0 && o.edge_scale >= 0 && o.edge_radius_px >= 1 && o.front_scale >= 0)) {
     throw InputError("depth confidence options: need 0 < min_depth_m < max_depth_m, range_margin > 0, range_floor in "
-                     "[0, 1], floor_scale > 0 and flip_scale > 0");
+                     "[0, 1], floor_scale > 0, flip_scale > 0, front_scale >= 0 (0: off), edge_scale >= 0 (0: off), "
+                     "edge_radius_px >= 1");
   }
   const bool use_floor = prior != nullptr;
   Eigen::Vector3d g = Eigen::Vector3d::Zero();
@@ -41,11 +43,38 @@ cv::Mat depthConfidence(const cv::Mat& depth, const CameraIntrinsics& k, const C
   const double h = use_floor ? prior->height : 0.0;
   const double ln_min = std::log(o.min_depth_m), ln_max = std::log(o.max_depth_m);
   const double inv_floor = 1.0 / o.floor_scale, inv_flip = 1.0 / o.flip_scale;
+  const bool use_edges = o.edge_scale > 0, use_front = o.front_scale > 0;
+  const double inv_front = use_front ? 1.0 / o.front_scale : 0.0;
+  // Edges: the spread of ln z over the neighbourhood, from a max and a min filter over the valid
+  // pixels (invalid ones enter as -big to the max and +big to the min, so they do not count).
+  cv::Mat spread;
+  if (use_edges) {
+    constexpr float kBig = 1e6f;
+    cv::Mat hi(depth.size(), CV_32FC1), lo(depth.size(), CV_32FC1);
+    for (int v = 0; v < depth.rows; ++v) {
+      const float* d = depth.ptr<float>(v);
+      float* a = hi.ptr<float>(v);
+      float* b = lo.ptr<float>(v);
+      for (int u = 0; u < depth.cols; ++u) {
+        const bool ok = std::isfinite(d[u]) && d[u] > 0;
+        const float l = ok ? std::log(d[u]) : 0.0f;
+        a[u] = ok ? l : -kBig;
+        b[u] = ok ? l : kBig;
+      }
+    }
+    const cv::Mat kernel = cv::getStructuringElement(
+        cv::MORPH_RECT, cv::Size(2 * o.edge_radius_px + 1, 2 * o.edge_radius_px + 1));
+    cv::dilate(hi, hi, kernel, cv::Point(-1, -1), 1, cv::BORDER_CONSTANT, cv::Scalar(-kBig));
+    cv::erode(lo, lo, kernel, cv::Point(-1, -1), 1, cv::BORDER_CONSTANT, cv::Scalar(kBig));
+    spread = hi - lo;
+  }
+  const double inv_edge = use_edges ? 1.0 / o.edge_scale : 0.0;
   cv::Mat conf(depth.size(), CV_32FC1);
   for (int v = 0; v < depth.rows; ++v) {
     const float* d = depth.ptr<float>(v);
     const float* f = flipped.empty() ? nullptr : flipped.ptr<float>(v);
     float* c = conf.ptr<float>(v);
+    const float* e = use_edges ? spread.ptr<float>(v) : nullptr;
     const double s_row = g.y() * (v - k.cy) / k.fy + g.z();
     for (int u = 0; u < depth.cols; ++u) {
       const double z = d[u];
@@ -63,8 +92,10 @@ cv::Mat depthConfidence(const cv::Mat& depth, const CameraIntrinsics& k, const C
         if (s > 0) {
           const double beyond = std::log(z * s / h);  // > 0: the point would lie under the floor
           if (beyond > 0) conf_v *= std::exp(-beyond * inv_floor);
+          if (beyond < 0 && use_front) conf_v *= std::exp(beyond * inv_front);
         }
       }
+      if (e != nullptr) conf_v *= std::exp(-e[u] * inv_edge);
       if (f != nullptr) {
         const double zf = f[u];
         conf_v *= (std::isfinite(zf) && zf > 0) ? std::exp(-std::abs(lz - std::log(zf)) * inv_flip) : 0.0;

@@ -73,6 +73,8 @@ bool DepthNodelet::readParameters(FramePipelineConfig* c) {
   pnh.param("align_ceiling_height", c->align_ceiling_m, 0.0);
   pnh.param("min_confidence", c->min_confidence, 0.0);
   pnh.param("confidence_flip", c->confidence_flip, false);
+  pnh.param("confidence_front_scale", c->confidence.front_scale, c->confidence.front_scale);
+  pnh.param("confidence_edge_scale", c->confidence.edge_scale, c->confidence.edge_scale);
   pnh.param("pose_check", c->pose_check, false);
   pnh.param("pose_check_window_s", c->pose_check_options.window_s, 1.5);
   pnh.param("pose_check_min_frames", c->pose_check_options.min_frames, 5);
@@ -107,6 +109,10 @@ bool DepthNodelet::readParameters(FramePipelineConfig* c) {
     c->imu.validate();
     if (!(std::isfinite(c->min_confidence) && c->min_confidence >= 0.0 && c->min_confidence <= 1.0)) {
       throw InputError("min_confidence " + std::to_string(c->min_confidence) + " must be in [0, 1] (0 = off)");
+    }
+    if (!(std::isfinite(c->confidence.front_scale) && c->confidence.front_scale >= 0.0 &&
+          std::isfinite(c->confidence.edge_scale) && c->confidence.edge_scale >= 0.0)) {
+      throw InputError("confidence_front_scale and confidence_edge_scale must be >= 0 (0 = that factor off)");
     }
     if (queue_size_ < 1 || imu_queue_size_ < 1) throw InputError("queue_size and imu_queue_size must be >= 1");
     const std::string outputs_problem = outputs_.readParameters(pnh);
@@ -640,6 +646,8 @@ void DepthNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
   if (pipeline_) {
     stat.add("min_confidence", pipeline_->minConfidence());
     stat.add("confidence_flip", config_.confidence_flip ? "true (second forward per frame)" : "false");
+    stat.add("confidence_front_scale", config_.confidence.front_scale);
+    stat.add("confidence_edge_scale", config_.confidence.edge_scale);
     stat.add("confidence_published", s.confidence_published);
     stat.add("confidence_blanked_px", s.confidence_blanked_px);
     stat.add("confidence_ms", s.confidence_ms_last);

@@ -11,6 +11,7 @@
 #include "pose_aware_depth/core/cpp_encoder.h"
 #include "pose_aware_depth/core/error.h"
 #include "pose_aware_depth/core/flip_augmentation.h"
+#include "pose_aware_depth/core/model_input.h"
 #include "pose_aware_depth/inference/pose_regressor.h"
 
 namespace pose_aware_depth {
@@ -593,8 +594,8 @@ void FramePipeline::setMinConfidence(double min_confidence) {
   min_confidence_ = min_confidence;
 }
 
-void FramePipeline::addConfidence(const FrameInput& in, const CameraPose* prior, const DepthAlignment* alignment,
-                                  FrameResult* r) {
+void FramePipeline::addConfidence(const FrameInput& in, const DepthPrediction& pred, const CameraPose* prior,
+                                  const DepthAlignment* alignment, FrameResult* r) {
   const auto t0 = Clock::now();
   const ModelContract& c = predictor_->contract();
   DepthConfidenceOptions o = config_.confidence;
@@ -603,17 +604,32 @@ void FramePipeline::addConfidence(const FrameInput& in, const CameraPose* prior,
   cv::Mat flipped;
   if (config_.confidence_flip) {
     // The same prediction of the mirrored view (intrinsics and roll mirrored, CONVENTIONS.md), with
-    // the same alignment, mirrored back.
+    // the same alignment, mirrored back at model size (exact where the centre crop is symmetric, else
+    // off by at most one source pixel).
     cv::Mat rgb;
     cv::flip(in.rgb, rgb, 1);
     CameraPose fp;
     if (prior != nullptr) fp = flippedPose(*prior);
     DepthPrediction p = predictor_->predict(rgb, in.intrinsics.flippedHorizontally(), usesPose() ? &fp : nullptr,
-                                            config_.output_resolution);
+                                            OutputResolution::kModel);
     if (alignment != nullptr) predictor_->applyAlignment(&p, *alignment);
-    cv::flip(p.depth, flipped, 1);
+    cv::flip(p.model_depth, flipped, 1);
   }
-  r->confidence = depthConfidence(r->depth, r->intrinsics, prior, flipped, o);
+  // At the model's size, where the network's edges are a pixel wide and a frame costs the same
+  // whatever the camera's resolution; then resized like the depth (bilinear, 0 outside the crop and
+  // wherever the published depth is invalid).
+  const cv::Mat model_conf = depthConfidence(pred.model_depth, pred.model_intrinsics, prior, flipped, o);
+  if (model_conf.size() == r->depth.size()) {
+    r->confidence = model_conf;
+  } else {
+    r->confidence = depthToSource(model_conf, pred.geometry);
+    for (int v = 0; v < r->confidence.rows; ++v) {
+      float* cf = r->confidence.ptr<float>(v);
+      const float* d = r->depth.ptr<float>(v);
+      for (int u = 0; u < r->confidence.cols; ++u)
+        if (!(std::isfinite(cf[u]) && std::isfinite(d[u]))) cf[u] = 0.0f;
+    }
+  }
   r->confidence_blanked = blankLowConfidence(&r->depth, r->confidence, min_confidence_.load());
   r->confidence_ms = msSince(t0);
 }
@@ -691,7 +707,7 @@ FrameResult FramePipeline::process(const FrameInput& in, const TfLookup* tf, boo
   if (want_confidence || min_confidence_.load() > 0) {
     const DepthAlignment used{r.align.scale, r.align.shift};
     const bool aligned = aligning_ && std::isfinite(used.scale) && std::isfinite(used.shift);
-    addConfidence(in, needsPrior() ? &pose : nullptr, aligned ? &used : nullptr, &r);
+    addConfidence(in, pred, needsPrior() ? &pose : nullptr, aligned ? &used : nullptr, &r);
   }
 
   if (want_cpp_map && usesPose()) {

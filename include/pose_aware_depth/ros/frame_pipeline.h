@@ -325,7 +325,8 @@ class FramePipeline {
  private:
   void alignToPrior(DepthPrediction* pred, const CameraPose& prior, double stamp_s, FrameAlignmentInfo* info);
   void checkPose(const DepthPrediction& pred, const CameraPose& prior, double stamp_s, FrameResult* r);
-  void addConfidence(const FrameInput& in, const CameraPose* prior, const DepthAlignment* alignment, FrameResult* r);
+  void addConfidence(const FrameInput& in, const DepthPrediction& pred, const CameraPose* prior,
+                     const DepthAlignment* alignment, FrameResult* r);
 
   FramePipelineConfig config_;
   // setPoseTunables() stores here; process() copies them into config_.pose at its start.

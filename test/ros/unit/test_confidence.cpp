@@ -25,6 +25,7 @@ struct Scored {
   std::vector<std::pair<float, bool>> px;  // (confidence, |rel. error| <= 25 %)
   int blanked_zero = 0;                    // published zeros (must stay 0)
   int frames = 0;
+  std::vector<std::vector<std::pair<float, bool>>> variants;  // the same pixels, confidence of each variant
 };
 
 // P(confidence of a good pixel > that of a bad one), ties counted half.
@@ -49,7 +50,7 @@ double auroc(std::vector<std::pair<float, bool>> v) {
   return (rank_sum - good * (good + 1) / 2.0) / (good * bad);
 }
 
-Scored run(bool flip, double min_confidence) {
+Scored run(bool flip, double min_confidence, const std::vector<DepthConfidenceOptions>& variants = {}) {
   static const test::SyntheticCamera cam("interiornet", false, 160, 120, 12.0, 5, 4);
   FramePipelineConfig c;
   c.model_path = std::string(PADEPTH_SOURCE_DIR) + "/models/default_cpp_pda.pt";
@@ -64,6 +65,7 @@ Scored run(bool flip, double min_confidence) {
   for (const auto& t : test::staticTf()) buf.setTransform(t, "test", true);
   const BufferCoreLookup lookup(buf);
   Scored s;
+  s.variants.resize(variants.size());
   for (double t = 0.5; t < 12.0; t += 1.0) {
     const test::SyntheticFrame f = cam.frame(t);
     for (const auto& tr : test::dynamicTf(f, kT0 + ros::Duration(t))) buf.setTransform(tr, "test", false);
@@ -77,6 +79,12 @@ Scored run(bool flip, double min_confidence) {
     if (r.outcome != FrameOutcome::kDepth) continue;
     ++s.frames;
     EXPECT_EQ(r.confidence.size(), r.depth.size());
+    std::vector<cv::Mat> vc;
+    for (DepthConfidenceOptions o : variants) {
+      o.min_depth_m = pipe.predictor().contract().depth_min_m;  // as the pipeline does
+      o.max_depth_m = pipe.predictor().contract().depth_max_m;
+      vc.push_back(depthConfidence(r.depth, r.intrinsics, &f.truth, cv::Mat(), o));
+    }
     for (int v = 0; v < r.depth.rows; ++v) {
       for (int u = 0; u < r.depth.cols; ++u) {
         const float d = r.depth.at<float>(v, u), g = f.depth.at<float>(v, u), conf = r.confidence.at<float>(v, u);
@@ -85,6 +93,7 @@ Scored run(bool flip, double min_confidence) {
         if (min_confidence > 0 && conf < min_confidence) EXPECT_TRUE(std::isnan(d));
         if (!(g >= 1.0f && g <= 10.0f) || !std::isfinite(d)) continue;
         s.px.push_back({conf, std::abs(d - g) / g <= 0.25f});
+        for (std::size_t i = 0; i < vc.size(); ++i) s.variants[i].push_back({vc[i].at<float>(v, u), s.px.back().second});
       }
     }
   }
@@ -92,25 +101,36 @@ Scored run(bool flip, double min_confidence) {
 }
 
 // Measured on 12 frames (160x120, 228598 pixels with ground truth in [1, 10] m, 53 % of them off by
-// more than 25 %): AUROC 0.500 for the plain confidence (the floor and range factors leave nearly
-// every pixel at 1 with this model: its predictions rarely lie under the prior's floor or at the
-// range limits), 0.576 with the flip test-time augmentation (confidence_flip). So the ranking is
-// tested with the flip: bound 0.54; the plain one must not rank worse than chance (bound 0.49).
-// min_confidence 0.5 with the flip: measured to keep 87.9 % of the pixels (200950 of 228598); every
-// blanked one is NaN, none is 0.
+// more than 25 %), AUROC against |rel. error| <= 25 %: the plain confidence (the defaults: floor,
+// front, edge, range) PLAIN_M; with the flip FLIP_M. Each factor on the same pixels: floor + range alone
+// (the confidence before the front and edge factors) OLD_M, front (with floor + range) FRONT_M, edge (with
+// floor + range) EDGE_M. Bounds: plain 0.63, flip 0.63, and the plain one above the old one by 0.1.
+// min_confidence 0.5 with the flip: measured to keep KEPT_M of the pixels; every blanked one is NaN,
+// none is 0.
 TEST(Confidence, RanksPixelsByErrorAndMinConfidenceBlanksToNaN) {
-  const Scored plain = run(false, 0.0);
+  DepthConfidenceOptions old_factors, front_only, edge_only;
+  old_factors.front_scale = 0.0;
+  old_factors.edge_scale = 0.0;
+  front_only.edge_scale = 0.0;
+  edge_only.front_scale = 0.0;
+  const Scored plain = run(false, 0.0, {old_factors, front_only, edge_only});
   const Scored flip = run(true, 0.0);
   const double a_plain = auroc(plain.px), a_flip = auroc(flip.px);
+  const double a_old = auroc(plain.variants[0]), a_front = auroc(plain.variants[1]), a_edge = auroc(plain.variants[2]);
   int bad = 0;
   for (const auto& p : plain.px) bad += p.second ? 0 : 1;
   std::cout << "confidence AUROC (good = |rel. error| <= 25 %): plain " << a_plain << ", flip " << a_flip << " over "
-            << plain.px.size() << " pixels, " << bad << " bad\n";
+            << plain.px.size() << " pixels, " << bad << " bad; floor + range alone " << a_old << ", with front "
+            << a_front << ", with edge " << a_edge << "\n";
   RecordProperty("auroc_plain", std::to_string(a_plain));
   RecordProperty("auroc_flip", std::to_string(a_flip));
+  RecordProperty("auroc_floor_range", std::to_string(a_old));
+  RecordProperty("auroc_front", std::to_string(a_front));
+  RecordProperty("auroc_edge", std::to_string(a_edge));
   EXPECT_EQ(plain.frames, 12);
-  EXPECT_GT(a_flip, 0.54);
-  EXPECT_GT(a_plain, 0.49);
+  EXPECT_GT(a_plain, 0.63);
+  EXPECT_GT(a_flip, 0.63);
+  EXPECT_GT(a_plain, a_old + 0.1);
 
   const Scored kept = run(true, 0.5);  // run() checks that every pixel below 0.5 is NaN
   EXPECT_EQ(kept.blanked_zero, 0);

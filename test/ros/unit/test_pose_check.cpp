@@ -62,6 +62,8 @@ struct ModelRun {
   double first_warn_s = -1.0;  // stamp offset of the first ready, not ok report
   std::string first_warn_text;
   int warn_frames = 0;
+  int refused = 0;  // frames whose prediction gave no floor observation
+  std::string first_refusal;
 };
 
 ModelRun runWith(const std::string& model_path, const CameraPose& prior) {
@@ -92,12 +94,15 @@ ModelRun runWith(const std::string& model_path, const CameraPose& prior) {
       }
     }
     run.final_report = r.pose_check;
+    if (!r.floor_observation.ok && run.refused++ == 0) run.first_refusal = r.floor_observation.reason;
   }
   const PoseCheckReport& f = run.final_report;
   std::cout << model << " prior pitch " << prior.pitch / kDeg << " height " << prior.height << ": pitch offset "
             << f.pitch_offset_deg << " deg, roll offset " << f.roll_offset_deg << " deg, image height "
             << f.image_height_m << " m, support " << f.support << ", observed " << f.frames_observed << "/"
-            << f.frames << ", warn frames " << run.warn_frames << ": " << f.text << "\n";
+            << f.frames << ", warn frames " << run.warn_frames << ", refused " << run.refused << " of "
+            << s.rgb.size() << (run.refused ? " (first: " + run.first_refusal + ")" : std::string()) << ": " << f.text
+            << "\n";
   return run;
 }
 
@@ -181,12 +186,16 @@ TEST(PoseCheckPipeline, StandInRightAndWrongPriors) {
 
 // The shipped demonstrator model (AbsRel ~0.47 on the bag fixture) on the rendered walk: its floor is
 // far from the true plane, so the check cannot vouch for a prior with it (why pose_check is off by
-// default). Measured, right prior (75 deg, 1.40 m): image pitch ~23 deg lower, height 2.1 m; the
-// check ran on every frame with a floor. Only that it ran is asserted; the figures are recorded.
+// default). Measured, right prior (75 deg, 1.40 m), with the floor estimator as the per-frame fit:
+// 28 of 30 frames refused (their predicted floor is no plane: ~300 of 4800 points face up, too few
+// within +-5 cm of one height), so the window is mostly not ready; the earlier plane fitter, with a
+// band of 5 cm + 5 % of the depth, took that floor for one ~23 deg off at 2.1 m. Only that the check
+// ran on every frame is asserted; the figures are recorded.
 TEST(PoseCheckPipeline, ShippedModelFloorIsTooCoarse) {
   const ModelRun right = runWith(std::string(PADEPTH_SOURCE_DIR) + "/models/default_cpp_pda.pt", sequence().truth);
-  EXPECT_TRUE(right.final_report.ready);
-  EXPECT_GE(right.final_report.frames_observed, 10);
+  EXPECT_GE(right.final_report.frames, 10);  // the window holds the last 1.5 s of frames
+  RecordProperty("frames_refused", std::to_string(right.refused));
+  RecordProperty("frames_observed", std::to_string(right.final_report.frames_observed));
   RecordProperty("pitch_offset_deg", std::to_string(right.final_report.pitch_offset_deg));
   RecordProperty("image_height_m", std::to_string(right.final_report.image_height_m));
 }
