@@ -25,6 +25,8 @@ TEST(DepthConfidence, FloorRangeAndFlipFactors) {
   const float zf = floor.at<float>(v, u);
   ASSERT_TRUE(zf > 1.5f && zf < 5.0f) << zf;
   pad::DepthConfidenceOptions o;
+  o.front_scale = 0.0;  // these two have their own test below
+  o.edge_scale = 0.0;
   cv::Mat depth(k.height, k.width, CV_32FC1, cv::Scalar(3.0f));
   depth.at<float>(v, u) = zf;                             // on the floor: 1
   depth.at<float>(v, u + 1) = floor.at<float>(v, u + 1) * 0.7f;  // above the floor (furniture): 1
@@ -57,6 +59,46 @@ TEST(DepthConfidence, FloorRangeAndFlipFactors) {
   EXPECT_LE(hi, 1.0);
 }
 
+// Front: a prediction at 70 % of the floor's depth on a downward ray gets exp(-ln(1 / 0.7) / front_scale);
+// on the floor, 1 (beyond it: the floor factor's business). Edge: a step of ln z by
+// ln 2 gives exp(-ln 2 / edge_scale) on both sides of it (3 x 3 neighbourhood), 1 two pixels away;
+// a NaN neighbour does not count as an edge.
+TEST(DepthConfidence, FrontAndEdgeFactors) {
+  const pad::CameraIntrinsics k = pad::CameraIntrinsics::centred(40, 30, 35.0);
+  pad::CameraPose pose;
+  pose.pitch = 60.0 * kDeg;
+  pose.height = 1.5;
+  const cv::Mat floor = floorDepth(k, pose);
+  pad::DepthConfidenceOptions front;
+  front.edge_scale = 0.0;
+  front.range_margin = 1e-6;  // the range factor 1 everywhere inside (1, 10) m
+  cv::Mat depth = floor.clone();
+  const int v = 25, u = 20;
+  depth.at<float>(v, u) = 0.7f * floor.at<float>(v, u);
+  const cv::Mat c = pad::depthConfidence(depth, k, &pose, cv::Mat(), front);
+  EXPECT_NEAR(c.at<float>(v, u), std::exp(-std::log(1.0 / 0.7) / front.front_scale), 1e-5);
+  EXPECT_NEAR(c.at<float>(v, u + 3), 1.0, 1e-5);  // on the floor
+  front.front_scale = 0.0;
+  EXPECT_NEAR(pad::depthConfidence(depth, k, &pose, cv::Mat(), front).at<float>(v, u), 1.0, 1e-5);
+
+  pad::DepthConfidenceOptions edge;
+  edge.front_scale = 0.0;
+  edge.range_margin = 1e-6;
+  cv::Mat step(k.height, k.width, CV_32FC1, cv::Scalar(2.0f));
+  step.colRange(20, 40).setTo(4.0f);
+  step.at<float>(5, 5) = std::numeric_limits<float>::quiet_NaN();
+  const cv::Mat e = pad::depthConfidence(step, k, nullptr, cv::Mat(), edge);
+  const double at_step = std::exp(-std::log(2.0) / edge.edge_scale);
+  EXPECT_NEAR(e.at<float>(10, 19), at_step, 1e-5);
+  EXPECT_NEAR(e.at<float>(10, 20), at_step, 1e-5);
+  EXPECT_NEAR(e.at<float>(10, 18), 1.0, 1e-5);
+  EXPECT_NEAR(e.at<float>(10, 21), 1.0, 1e-5);
+  EXPECT_NEAR(e.at<float>(5, 6), 1.0, 1e-5);  // next to the NaN pixel
+  EXPECT_EQ(e.at<float>(5, 5), 0.0f);
+  edge.edge_radius_px = 2;
+  EXPECT_NEAR(pad::depthConfidence(step, k, nullptr, cv::Mat(), edge).at<float>(10, 18), at_step, 1e-5);
+}
+
 TEST(DepthConfidence, MinConfidenceBlanksToNaNNeverZero) {
   cv::Mat depth = (cv::Mat_<float>(1, 4) << 2.0f, 3.0f, 4.0f, std::nanf(""));
   const cv::Mat conf = (cv::Mat_<float>(1, 4) << 0.9f, 0.2f, 0.5f, 0.0f);
@@ -82,6 +124,15 @@ TEST(DepthConfidence, BadInputIsAnError) {
   EXPECT_THROW(pad::depthConfidence(depth, k, &bad, cv::Mat()), pad::InputError);
   pad::DepthConfidenceOptions o;
   o.floor_scale = 0.0;
+  EXPECT_THROW(pad::depthConfidence(depth, k, nullptr, cv::Mat(), o), pad::InputError);
+  o = pad::DepthConfidenceOptions();
+  o.front_scale = -0.1;
+  EXPECT_THROW(pad::depthConfidence(depth, k, nullptr, cv::Mat(), o), pad::InputError);
+  o = pad::DepthConfidenceOptions();
+  o.edge_scale = -1.0;
+  EXPECT_THROW(pad::depthConfidence(depth, k, nullptr, cv::Mat(), o), pad::InputError);
+  o = pad::DepthConfidenceOptions();
+  o.edge_radius_px = 0;
   EXPECT_THROW(pad::depthConfidence(depth, k, nullptr, cv::Mat(), o), pad::InputError);
   cv::Mat d = depth.clone();
   EXPECT_THROW(pad::blankLowConfidence(&d, cv::Mat(1, 1, CV_32FC1), 0.5), pad::InputError);
