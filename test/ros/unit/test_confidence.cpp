@@ -105,9 +105,10 @@ Scored run(bool flip, double min_confidence, const std::vector<DepthConfidenceOp
 // alone (the confidence before the front and edge factors) 0.500; with front (scale 0.6) 0.664;
 // with edge (scale 0.3, 3 x 3) 0.557 (5 x 5: 0.561, 7 x 7: 0.566); the plain confidence (the
 // defaults: floor, front, edge, range) 0.670 (front scales 0.3 and 1.2: 0.669 and 0.669; edge
-// scales 0.1 and 1.0: 0.666 and 0.668). Before the front and edge factors the flip gave 0.576.
-// Bounds: plain 0.63, the plain one above floor + range alone by 0.1, the flip 0.60.
-// min_confidence 0.5 with the flip: the kept share is printed; every blanked pixel is NaN, none is 0.
+// scales 0.1 and 1.0: 0.666 and 0.668); with the flip 0.682 (0.576 before the front and edge
+// factors). Bounds: plain 0.63, the plain one above floor + range alone by 0.1, the flip 0.60.
+// min_confidence 0.5 with the flip: measured to keep 45.6 % of the pixels (104288 of 228598); every
+// blanked one is NaN, none is 0.
 TEST(Confidence, RanksPixelsByErrorAndMinConfidenceBlanksToNaN) {
   DepthConfidenceOptions old_factors, front_only, edge_only;
   old_factors.front_scale = 0.0;

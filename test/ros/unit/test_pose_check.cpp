@@ -187,10 +187,11 @@ TEST(PoseCheckPipeline, StandInRightAndWrongPriors) {
 // The shipped demonstrator model (AbsRel ~0.47 on the bag fixture) on the rendered walk: its floor is
 // far from the true plane, so the check cannot vouch for a prior with it (why pose_check is off by
 // default). Measured, right prior (75 deg, 1.40 m), with the floor estimator as the per-frame fit:
-// 28 of 30 frames refused (their predicted floor is no plane: ~300 of 4800 points face up, too few
-// within +-5 cm of one height), so the window is mostly not ready; the earlier plane fitter, with a
-// band of 5 cm + 5 % of the depth, took that floor for one ~23 deg off at 2.1 m. Only that the check
-// ran on every frame is asserted; the figures are recorded.
+// 19 of 30 frames refused (their predicted floor is no plane: ~300 of 4800 points face up, too few
+// within +-5 cm of one height); the 11 it takes are far off, so the window warned on 19 frames and
+// ended not ready (2 observed frames in the last 1.5 s). The earlier plane fitter, with a band of
+// 5 cm + 5 % of the depth, took that floor for one ~23 deg off at 2.1 m. Only that the check ran on
+// every frame is asserted; the figures are recorded.
 TEST(PoseCheckPipeline, ShippedModelFloorIsTooCoarse) {
   const ModelRun right = runWith(std::string(PADEPTH_SOURCE_DIR) + "/models/default_cpp_pda.pt", sequence().truth);
   EXPECT_GE(right.final_report.frames, 10);  // the window holds the last 1.5 s of frames
