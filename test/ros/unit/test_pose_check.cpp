@@ -2,6 +2,7 @@
 // walking through a generated room at a constant pitch, roll and height, given that pose (fixed) or
 // one with a wrong height or pitch. Bounds from measured values (models/default_*.pt); retraining
 // the models means re-measuring them.
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 #include <string>
@@ -107,17 +108,22 @@ ModelRun runWith(const std::string& model_path, const CameraPose& prior) {
 }
 
 // The check's floor on the ground-truth depth of the sequence is the true one wherever the view
-// shows a floor (the first frames face furniture). Measured on frames 9-29: within 0.35 deg and
-// 0.01 m; bounds 1 deg and 0.03 m.
+// shows a floor (the first frames face furniture). Measured on frames 9-29 (the floor estimator):
+// within 0.21 deg and 0.010 m; bounds 1 deg and 0.03 m.
 TEST(PoseCheckPipeline, GroundTruthFloorIsTheTruePose) {
   const Sequence& s = sequence();
+  double worst_angle = 0.0, worst_height = 0.0;
   for (std::size_t i = 9; i < s.depth.size(); ++i) {
     const FloorObservation o = observeFloor(s.depth[i], s.k, s.truth);
     ASSERT_TRUE(o.ok) << "frame " << i << ": " << o.reason;
+    worst_angle = std::max({worst_angle, std::abs(o.pitch - s.truth.pitch), std::abs(o.roll - s.truth.roll)});
+    worst_height = std::max(worst_height, std::abs(o.height - s.truth.height));
     EXPECT_NEAR(o.pitch, s.truth.pitch, 1.0 * kDeg) << "frame " << i;
     EXPECT_NEAR(o.roll, s.truth.roll, 1.0 * kDeg) << "frame " << i;
     EXPECT_NEAR(o.height, s.truth.height, 0.03) << "frame " << i;
   }
+  std::cout << "ground-truth floor, frames 9-29: worst angle error " << worst_angle / kDeg << " deg, height "
+            << worst_height << " m\n";
 }
 
 // The floor_metric.pt stand-in (make_test_models.py: a room from pitch 70 deg, roll 0, height 1.2 m,
