@@ -45,20 +45,29 @@ RoomFrame renderRoom(int scene_id, std::mt19937_64& rng) {
 // The true floor from a prior that is off by 10 deg in pitch, -4 deg in roll and +0.3 m in height
 // (the fit must not take the prior's plane), 3 % depth noise, 12 rooms with a visible floor.
 // Measured (the floor estimator with smooth_px 2): median error 0.23 deg and 0.005 m, 12 of 12 views
-// within 2 deg. Single frames are still never judged alone (furniture and the feet of walls can win
+// within 2 deg; the same views with smooth_px 1: 12 of 12 within 2 deg, with smooth_px 0 (no
+// smoothing): only 1 of 12 observed (the pixel noise defeats the estimator's normals). Single frames are still never judged alone (furniture and the feet of walls can win
 // a frame's fit): PoseSelfCheck takes medians over a window. Bounds: the median error 1.5 deg /
 // 0.05 m, at least 8 of 12 views within 2 deg.
 TEST(PoseSelfCheck, ObservedFloorIsTheTrueOneWhateverThePrior) {
   std::mt19937_64 rng(5);
   std::vector<double> angle_err, height_err;
-  int close = 0;
+  int close = 0, less_ok[2] = {0, 0}, less_close[2] = {0, 0};
   for (int scene = 0; scene < 12; ++scene) {
     const RoomFrame f = renderRoom(scene, rng);
     pad::CameraPose wrong = f.pose;
     wrong.pitch += 10.0 * kDeg;
     wrong.roll -= 4.0 * kDeg;
     wrong.height += 0.3;
-    const pad::FloorObservation o = pad::observeFloor(pad::test_support::withLogNoise(f.depth, 0.03, rng), f.k, wrong);
+    const cv::Mat noisy = pad::test_support::withLogNoise(f.depth, 0.03, rng);
+    const pad::FloorObservation o = pad::observeFloor(noisy, f.k, wrong);
+    for (int r = 0; r < 2; ++r) {  // why smooth_px 2: the same views without or with less smoothing
+      pad::FloorObservationOptions less;
+      less.smooth_px = r;
+      const pad::FloorObservation q = pad::observeFloor(noisy, f.k, wrong, less);
+      less_ok[r] += q.ok ? 1 : 0;
+      if (q.ok) less_close[r] += std::max(std::abs(q.pitch - f.pose.pitch), std::abs(q.roll - f.pose.roll)) / kDeg < 2.0;
+    }
     ASSERT_TRUE(o.ok) << "scene " << scene << ": " << o.reason;
     EXPECT_GE(o.support, o.min_support);
     EXPECT_NEAR(o.gravity.norm(), 1.0, 1e-9);
@@ -70,7 +79,8 @@ TEST(PoseSelfCheck, ObservedFloorIsTheTrueOneWhateverThePrior) {
   std::sort(angle_err.begin(), angle_err.end());
   std::sort(height_err.begin(), height_err.end());
   std::cout << "median angle error " << angle_err[6] << " deg, height " << height_err[6] << " m; " << close
-            << " of 12 within 2 deg\n";
+            << " of 12 within 2 deg; smooth_px 0: " << less_ok[0] << " observed, " << less_close[0]
+            << " within 2 deg; smooth_px 1: " << less_ok[1] << " observed, " << less_close[1] << " within 2 deg\n";
   EXPECT_LT(angle_err[6], 1.5);
   EXPECT_LT(height_err[6], 0.05);
   EXPECT_GE(close, 8);
