@@ -60,6 +60,11 @@ run_sanitized() {
   local suites=("$@")
   local t0 t1 t2 failed=0
   t0=$(date +%s)
+  # build.sh passes cmake arguments on the first configure only; a kept build folder takes this run's
+  # choices (e.g. --with-torch-tests after a run without) here.
+  if [ -f "$BUILD_DIR/CMakeCache.txt" ] && [ ${#EXTRA_CMAKE_ARGS[@]} -gt 0 ]; then
+    cmake -B "$BUILD_DIR" "${EXTRA_CMAKE_ARGS[@]}" > /dev/null || { echo "run_tests: cmake reconfigure of $BUILD_DIR failed" >&2; return 1; }
+  fi
   if ! PADEPTH_BUILD_TARGETS="${suites[*]}" "$ROOT/scripts/build.sh" -DPADEPTH_SANITIZE="$flags" \
       -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPADEPTH_BUILD_BENCHMARKS=OFF "${EXTRA_CMAKE_ARGS[@]}"; then
     echo "run_tests: sanitizer build failed" >&2; return 1
