@@ -21,7 +21,8 @@
 #   --collect-only    only rewrite the markdown from what the work folder holds
 #   --dry-run         print the commands, run nothing
 # Environment: PADEPTH (default devel/lib/pose_aware_depth/padepth), NICE (default 19), STEPS (default
-# 1000 per model), VAL_EVERY (default 250), ARCH (default unet_lite, as the robot models). Resumable like the robot training: run it again; a training
+# 1000 per model), VAL_EVERY (default 250), ARCH (default unet_lite, as the robot models), WARMUP (default
+# 300 steps, as the robot models; below STEPS). Resumable like the robot training: run it again; a training
 # without MODEL.pt.done resumes from its checkpoint, evaluations whose JSON exists are skipped; SIGINT /
 # SIGTERM checkpoints the running trainings.
 set -euo pipefail
@@ -47,8 +48,8 @@ while [ $# -gt 0 ]; do
   shift
 done
 case "$JOBS" in ''|*[!0-9]*|0) echo "ablate_sim_to_real: --jobs must be a positive integer" >&2; exit 2 ;; esac
-NICE="${NICE:-19}"; STEPS="${STEPS:-1000}"; VAL_EVERY="${VAL_EVERY:-250}"; ARCH="${ARCH:-unet_lite}"
-case "$STEPS$VAL_EVERY" in *[!0-9]*) echo "ablate_sim_to_real: STEPS and VAL_EVERY must be whole numbers" >&2; exit 2 ;; esac
+NICE="${NICE:-19}"; STEPS="${STEPS:-1000}"; VAL_EVERY="${VAL_EVERY:-250}"; ARCH="${ARCH:-unet_lite}"; WARMUP="${WARMUP:-300}"
+case "$STEPS$VAL_EVERY$WARMUP" in *[!0-9]*) echo "ablate_sim_to_real: STEPS, VAL_EVERY and WARMUP must be whole numbers" >&2; exit 2 ;; esac
 
 WORK="$(realpath -m "$WORK")"; ROBOT_WORK="$(realpath -m "$ROBOT_WORK")"
 MODELS="$WORK/models"; LOGS="$WORK/logs"; EVALS="$WORK/evals"
@@ -73,7 +74,7 @@ if [ "$DRY" = 0 ]; then
   mkdir -p "$WORK/data" "$MODELS" "$LOGS" "$EVALS" "$WORK/run"; rm -f "$WORK/run"/*.pid
   exec 9> "$WORK/.lock"
   flock -n 9 || { echo "ablate_sim_to_real: another run holds $WORK/.lock" >&2; exit 1; }
-  printf 'STEPS=%s\nVAL_EVERY=%s\nARCH=%s\n' "$STEPS" "$VAL_EVERY" "$ARCH" > "$WORK/config.txt.new"
+  printf 'STEPS=%s\nVAL_EVERY=%s\nARCH=%s\nWARMUP=%s\n' "$STEPS" "$VAL_EVERY" "$ARCH" "$WARMUP" > "$WORK/config.txt.new"
   if [ -f "$WORK/config.txt" ] && ! diff -q "$WORK/config.txt" "$WORK/config.txt.new" > /dev/null; then
     echo "ablate_sim_to_real: $WORK was made with other sizes:" >&2; diff "$WORK/config.txt" "$WORK/config.txt.new" >&2 || true
     rm -f "$WORK/config.txt.new"; exit 2
@@ -84,25 +85,10 @@ else
   N_NATURAL=4000
 fi
 
-# Stopping: background commands of a non-interactive shell ignore SIGINT, so every command runs with
-# its pid in RUN/ and a stop sends it SIGTERM (padepth train checkpoints and exits 143).
 RUN="$WORK/run"
-STOP=0
-on_signal() {
-  STOP=1; say "stop requested: checkpointing the running trainings"
-  local f; for f in "$RUN"/*.pid; do [ -e "$f" ] && kill -TERM "$(basename "$f" .pid)" 2>/dev/null; done; return 0
-}
-trap on_signal INT TERM
-run() {  # argv...: printed in dry runs, run niced otherwise
-  if [ "$DRY" = 1 ]; then printf '    %s\n' "$(printf '%q ' "$@")"; return 0; fi
-  local pid rc=0
-  nice -n "$NICE" "$@" &
-  pid=$!; echo "$pid" > "$RUN/$pid.pid"
-  wait "$pid" || rc=$?
-  rm -f "$RUN/$pid.pid"
-  return "$rc"
-}
-logfile() { if [ "$DRY" = 1 ]; then echo /dev/stdout; else echo "$LOGS/$1.log"; fi; }
+# shellcheck source=scripts/long_run_jobs.sh
+source "$ROOT/scripts/long_run_jobs.sh"
+jobs_trap_stop
 
 # Same preset, count and seed as the robot training data (train_robot_models.sh: interiornet, seed 21).
 if [ "$DRY" = 1 ] || [ ! -f "$DATA_PLAIN/frames.csv" ]; then
@@ -121,7 +107,7 @@ variant() {  # name data photometric(on|off)
     run "$PADEPTH" train --data "$data" --train-list splits/train.txt --val-list splits/val.txt \
       --mode both --arch "$ARCH" --base 16 --poolings 3 --width 160 --height 120 --epochs 100000 \
       --max-steps "$STEPS" --lr-steps "$STEPS" --val-every "$VAL_EVERY" --batch 8 \
-      --depth-range 0.25,10 --depth-normalisation log --lr-schedule cosine --warmup-steps 300 --lr 1e-3 \
+      --depth-range 0.25,10 --depth-normalisation log --lr-schedule cosine --warmup-steps "$WARMUP" --lr 1e-3 \
       --lr-min-factor 0.01 "${extra[@]}" --threads 1 --workers 1 --seed 1 --out "$out" "${resume[@]}" \
       >> "$(logfile "$name")" 2>&1 || return $?
     [ "$DRY" = 1 ] || touch "$out.done"

@@ -96,17 +96,8 @@ collect() {
   "$PY" "$ROOT/scripts/robot_training_report.py" --work "$WORK" --out "$RESULTS" >> "$LOGS/collect.log" 2>&1 \
     || say "report FAILED (see $LOGS/collect.log)"
 }
-logfile() { if [ "$DRY" = 1 ]; then echo /dev/stdout; else echo "$LOGS/$1.log"; fi; }
-run() {  # argv...: printed in dry runs, run niced otherwise; its pid in RUN/ so that a stop reaches it
-  if [ "$DRY" = 1 ]; then printf '    %s\n' "$(printf '%q ' "$@")"; return 0; fi
-  local pid rc=0
-  nice -n "$NICE" "$@" &
-  pid=$!
-  echo "$pid" > "$RUN/$pid.pid"
-  wait "$pid" || rc=$?
-  rm -f "$RUN/$pid.pid"
-  return "$rc"
-}
+# shellcheck source=scripts/long_run_jobs.sh
+source "$ROOT/scripts/long_run_jobs.sh"
 
 mkdir -p "$WORK"
 if [ "$DRY" = 0 ]; then
@@ -128,22 +119,9 @@ if [ "$DRY" = 0 ]; then
 fi
 if [ "$COLLECT_ONLY" = 1 ]; then collect; exit 0; fi
 
-# ---- stopping ---------------------------------------------------------------------------------------
-# Background commands of a non-interactive shell start with SIGINT ignored, so the running commands get
-# SIGTERM: padepth train / train-pose then checkpoint and exit 143, synth and eval stop (their outputs
-# are written to temporary names, so nothing half-done looks finished).
+# ---- stopping (scripts/long_run_jobs.sh) -------------------------------------------------------------
 declare -A PIDS=()
-STOP=0
-on_signal() {
-  STOP=1
-  say "stop requested: checkpointing the running trainings"
-  local f
-  for f in "$RUN"/*.pid; do
-    [ -e "$f" ] || continue
-    kill -TERM "$(basename "$f" .pid)" 2>/dev/null || true
-  done
-}
-trap on_signal INT TERM
+jobs_trap_stop
 
 # ---- data -------------------------------------------------------------------------------------------
 make_data() {  # dir preset count seed [synth flags...]

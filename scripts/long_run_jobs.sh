@@ -1,0 +1,37 @@
+# Sourced by the resumable long-run scripts (train_robot_models.sh, ablate_sim_to_real.sh): their
+# commands run niced, each with its pid in $RUN/, so that a stop reaches them. Background commands
+# of a non-interactive shell start with SIGINT ignored, so a stop sends SIGTERM: padepth train /
+# train-pose then checkpoint and exit 143, synth and eval stop (their outputs are written to
+# temporary names, so nothing half-done looks finished).
+# The sourcing script sets DRY (1: print commands, run nothing), NICE, RUN and LOGS, and defines
+# say MESSAGE; jobs_trap_stop installs the handler, after which STOP=1 means a stop was requested.
+
+# The log file of a command: LOGS/NAME.log, or stdout in dry runs.
+logfile() { if [ "$DRY" = 1 ]; then echo /dev/stdout; else echo "$LOGS/$1.log"; fi; }
+
+# argv...: printed in dry runs, run niced otherwise; its pid in RUN/ while it runs. The job subshells
+# ignore INT and TERM (so that they outlive a stop and record how their command ended); the command
+# gets the default dispositions back, or a stop during its start-up, before it installs its own
+# handlers, would be lost.
+run() {
+  if [ "$DRY" = 1 ]; then printf '    %s\n' "$(printf '%q ' "$@")"; return 0; fi
+  local pid rc=0
+  ( trap - INT TERM; exec nice -n "$NICE" "$@" ) &
+  pid=$!
+  echo "$pid" > "$RUN/$pid.pid"
+  wait "$pid" || rc=$?
+  rm -f "$RUN/$pid.pid"
+  return "$rc"
+}
+
+STOP=0
+jobs_on_signal() {
+  STOP=1
+  say "stop requested: checkpointing the running trainings"
+  local f
+  for f in "$RUN"/*.pid; do
+    [ -e "$f" ] || continue
+    kill -TERM "$(basename "$f" .pid)" 2>/dev/null || true
+  done
+}
+jobs_trap_stop() { trap jobs_on_signal INT TERM; }
