@@ -357,8 +357,9 @@ TEST(DepthPredictor, BatchedForwardMatchesPredict) {
 }
 
 // The frozen inference graph (BatchNorm folded, oneDNN convolutions) must give the loaded graph's depth.
-// Measured on the fixture UNet (BatchNorm, CPP): largest difference 2e-7 m on depth in [1, 10] m; bound
-// 1e-4 m, far below anything the metrics could see, far above float rounding.
+// Measured on the fixture UNet (BatchNorm, CPP), three random images: largest differences 0, 0 and
+// 9.5e-7 m on depth in [1, 10] m; bound 1e-4 m, far below anything the metrics could see, far above
+// float rounding.
 TEST(DepthPredictor, InferenceGraphMatchesTheLoadedGraph) {
   DepthPredictor fast(models().cpp);
   DepthPredictor loaded(models().cpp, std::numeric_limits<double>::quiet_NaN(), "cpu", false);

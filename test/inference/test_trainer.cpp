@@ -18,6 +18,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <memory>
 #include <sstream>
@@ -202,7 +203,9 @@ TEST_F(TrainerTest, EndToEndLossFallsAndSavedModelMatches) {
   EXPECT_GE(r.best_step, 3);
   EXPECT_GE(r.inputs_seen, 8 * kTrainFrames);
 
-  DepthPredictor pred(o.out);
+  // The graph as saved: the predictor's inference graph (BatchNorm folded, oneDNN) differs from the
+  // trainer's forward in the last bits, and the comparison below is bit for bit.
+  DepthPredictor pred(o.out, std::numeric_limits<double>::quiet_NaN(), "cpu", /*optimise=*/false);
   const ModelContract& c = pred.contract();
   EXPECT_EQ(c.pose_encoding, PoseEncoding::kCpp);
   const nlohmann::json& t = c.document["training"];
