@@ -8,14 +8,20 @@
 # launch files by walking its whole folder, skipping only dot-folders: a copy anywhere else inside the
 # checkout makes `roslaunch pose_aware_depth depth.launch` from the checkout fail with "multiple files
 # named [depth.launch]" (checked below). Extra arguments go to catkin_make (e.g. a target: `tests`, `run_tests`).
-# Environment: JOBS (default: all cores), PADEPTH_CCACHE=0 to build without ccache.
+# Environment: JOBS (default: all cores), PADEPTH_CCACHE=0 to build without ccache, CATKIN_TOOL=build to
+# build with catkin-tools (`catkin build`, its own build/ and devel/ layout) instead of catkin_make.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 WS="${1:-$ROOT/build/.catkin_ws}"
 shift || true
 export PATH="/usr/bin:$PATH"
 JOBS="${JOBS:-$(nproc)}"
-command -v catkin_make > /dev/null || { echo "catkin_workspace: catkin_make not found; run scripts/install_deps.sh" >&2; exit 1; }
+CATKIN_TOOL="${CATKIN_TOOL:-make}"
+case "$CATKIN_TOOL" in
+  make) command -v catkin_make > /dev/null || { echo "catkin_workspace: catkin_make not found; run scripts/install_deps.sh" >&2; exit 1; } ;;
+  build) command -v catkin > /dev/null || { echo "catkin_workspace: catkin (catkin-tools) not found; run scripts/install_deps.sh" >&2; exit 1; } ;;
+  *) echo "catkin_workspace: CATKIN_TOOL must be make or build, got '$CATKIN_TOOL'" >&2; exit 2 ;;
+esac
 command -v rsync > /dev/null || { echo "catkin_workspace: rsync not found; run scripts/install_deps.sh" >&2; exit 1; }
 mkdir -p "$WS/src/pose_aware_depth"
 list="$(mktemp)"
@@ -39,7 +45,13 @@ if [ "${PADEPTH_CCACHE:-1}" != "0" ] && command -v ccache > /dev/null; then
   args+=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
 fi
 cd "$WS"
-catkin_make "${args[@]}" -j"$JOBS" "$@"
+if [ "$CATKIN_TOOL" = build ]; then
+  [ -d .catkin_tools ] || catkin init > /dev/null
+  catkin config --cmake-args "${args[@]}" > /dev/null
+  catkin build --no-status -j"$JOBS" "$@"
+else
+  catkin_make "${args[@]}" -j"$JOBS" "$@"
+fi
 # The checkout itself must still resolve its launch files to one file each (see above).
 if [ -f "$ROOT/package.xml" ]; then
   ROS_PACKAGE_PATH="$ROOT" /usr/bin/python3 - "$ROOT" <<'PY' || exit 1
