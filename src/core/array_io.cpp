@@ -36,6 +36,18 @@ bool littleEndianHost() {
   return b == 1;
 }
 
+// OpenCV chooses its decoder by a file's first bytes, not by its name: without this check a ".tif"
+// holding a PFM float map would be accepted as depth, and any other format's decoder (JPEG 2000,
+// PNG, ...) would parse bytes that this reader was only ever meant to hand to libtiff.
+bool hasTiffSignature(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  unsigned char b[4];
+  if (!in.read(reinterpret_cast<char*>(b), 4)) return false;
+  const bool little = b[0] == 'I' && b[1] == 'I' && b[3] == 0 && (b[2] == 42 || b[2] == 43);
+  const bool big = b[0] == 'M' && b[1] == 'M' && b[2] == 0 && (b[3] == 42 || b[3] == 43);
+  return little || big;  // 42: classic TIFF, 43: BigTIFF
+}
+
 void checkPlanes(const std::string& path, const std::vector<cv::Mat>& planes) {
   if (planes.empty()) throw InputError("cannot write '" + path + "': no planes given");
   for (std::size_t i = 0; i < planes.size(); ++i) {
@@ -262,6 +274,10 @@ void writeFloatTiff(const std::string& path, const std::vector<cv::Mat>& planes)
 std::vector<cv::Mat> readFloatTiff(const std::string& path) {
   std::vector<cv::Mat> pages;
   bool ok = false;
+  if (std::ifstream(path, std::ios::binary) && !hasTiffSignature(path)) {  // a missing file: reported below
+    throw InputError("cannot read '" + path + "': not a TIFF file (it does not start with a TIFF signature, "
+                     "II*. or MM.*); depth and pose maps are read from 32-bit float TIFF or NPY files");
+  }
   try {
     ok = cv::imreadmulti(path, pages, cv::IMREAD_UNCHANGED);
   } catch (const cv::Exception&) {

@@ -250,4 +250,12 @@ TEST_F(ArrayIo, BadFilesAreInputErrorsOnRead) {
   // An 8-bit TIFF is not a float map.
   cv::imwrite(path("u8.tiff"), cv::Mat(3, 3, CV_8UC1, cv::Scalar(7)));
   expectInputError([&] { pad::readFloatTiff(path("u8.tiff")); }, "32-bit float");
+  // Found by fuzzing: OpenCV decodes by content, so another float format under a TIFF name (here a
+  // PFM map) used to pass as a depth map, and other formats' decoders ran on ".tif" inputs.
+  const cv::Mat pfm(4, 5, CV_32FC1, cv::Scalar(2.5f));
+  ASSERT_TRUE(cv::imwrite(path("map.pfm"), pfm));
+  std::filesystem::rename(path("map.pfm"), path("map.tif"));
+  ASSERT_FALSE(cv::imread(path("map.tif"), cv::IMREAD_UNCHANGED).empty()) << "OpenCV itself still reads it";
+  expectInputError([&] { pad::readFloatTiff(path("map.tif")); }, "not a TIFF file");
+  expectInputError([&] { pad::readFloatPlanes(path("map.tif")); }, "map.tif");
 }
