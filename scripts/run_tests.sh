@@ -13,6 +13,9 @@
 #                         library is built without sanitizers (its Torch files are most of the build).
 #   --with-torch-tests    with --sanitize: instrument the LibTorch layer too and also run test_inference
 #                         (slow: each Torch file ~10 s, 1 GB to build).
+#   --sanitize=core       the same, core layer alone (no ROS, no Torch) in build_sanitize_core/: test_core
+#                         only, a few minutes from scratch (what CI runs; the full --sanitize build takes
+#                         over an hour on 2 cores; README "Testing: sanitizers and fuzzing").
 #   --sanitize=thread     ThreadSanitizer build in build_tsan/ (core only, no Torch: Debian's LibTorch and
 #                         its OpenMP are not instrumented); runs test_threads (the worker hand-off tests).
 # Suppressions (third-party code only, each with its reason) are in test/sanitizers/.
@@ -22,9 +25,10 @@ with_torch=0
 for arg in "$@"; do
   case "$arg" in
     --sanitize|--sanitize=address) mode=asan ;;
+    --sanitize=core) mode=asan_core ;;
     --sanitize=thread) mode=tsan ;;
     --with-torch-tests) with_torch=1 ;;
-    -h|--help) sed -n '2,16p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,19p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "run_tests: unknown argument '$arg' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -45,6 +49,7 @@ JOBS="${JOBS:-$(nproc)}"
 if [ "$mode" != all ]; then
 case "$mode" in
   asan) BUILD_DIR="${PADEPTH_SANITIZE_BUILD_DIR:-$PADEPTH_ROOT/build_sanitize}" ;;
+  asan_core) BUILD_DIR="${PADEPTH_SANITIZE_CORE_BUILD_DIR:-$PADEPTH_ROOT/build_sanitize_core}" ;;
   tsan) BUILD_DIR="${PADEPTH_TSAN_BUILD_DIR:-$PADEPTH_ROOT/build_tsan}" ;;
 esac
 # shellcheck source=scripts/build_paths.sh
@@ -99,6 +104,9 @@ case "$mode" in
     EXTRA_CMAKE_ARGS=(-DPADEPTH_SANITIZE_TORCH_LAYER=OFF)
     [ "$with_torch" = 1 ] && { suites+=(test_inference); EXTRA_CMAKE_ARGS=(-DPADEPTH_SANITIZE_TORCH_LAYER=ON); }
     run_sanitized "address;undefined" "${suites[@]}"; exit $? ;;
+  asan_core)
+    EXTRA_CMAKE_ARGS=(-DPADEPTH_WITH_TORCH=OFF -DPADEPTH_WITH_ROS=OFF)
+    run_sanitized "address;undefined" test_core; exit $? ;;
   tsan)
     EXTRA_CMAKE_ARGS=(-DPADEPTH_WITH_TORCH=OFF -DPADEPTH_WITH_ROS=OFF)
     run_sanitized "thread" test_threads; exit $? ;;

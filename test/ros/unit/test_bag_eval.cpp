@@ -303,7 +303,9 @@ TEST(BagEval, OracleAlignmentsKeepAnUnalignedCopy) {
   // The unaligned copy is what a run without alignment scores: the same pipeline output.
   const json plain = evaluate(options(s.bag, {model}, PoseSourceKind::kTf), dir + "_plain")["models"][0];
   EXPECT_FALSE(plain.contains("unaligned"));
-  EXPECT_TRUE(plain["alignment"].is_null() || !plain.contains("alignment"));
+  // contains() first: operator[] on a const json with a missing key is undefined behaviour (ASan
+  // reported a use-after-free here when the key was absent).
+  EXPECT_TRUE(!plain.contains("alignment") || plain["alignment"].is_null());
   for (const char* k : kMetrics) {
     EXPECT_DOUBLE_EQ(m["unaligned"]["metrics"]["pooled"][k].get<double>(), plain["metrics"]["pooled"][k].get<double>())
         << k;
