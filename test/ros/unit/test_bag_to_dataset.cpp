@@ -191,7 +191,9 @@ TEST(BagToDataset, EveryAndMinimumMotionSelectFrames) {
   BagToDatasetResult r = bagToDataset(o);
   EXPECT_EQ(r.frames_written, 8);  // ids 0, 4, ..., 28
   EXPECT_EQ(r.counts["skipped_every"], 22);
-  for (const FrameRecord& rec : DatasetReader(o.out_dir).records()) EXPECT_EQ(rec.id % 4, 0);
+  // A named reader: records() is a reference into it, and a temporary's would dangle inside the loop.
+  const DatasetReader written(o.out_dir);
+  for (const FrameRecord& rec : written.records()) EXPECT_EQ(rec.id % 4, 0);
 
   // Motion is measured on tf (odom <- camera): a hand-held walk moves ~0.1 m per frame at 6 Hz, so
   // 1 km keeps only the first frame, and 0.3 m keeps fewer frames than all, each far enough apart.
