@@ -1,7 +1,9 @@
 // The nodelet's per-frame pipeline without ROS communication: a tf2::BufferCore fed by hand, the
 // core generator's frames, trajectories and IMU simulation, and the tiny untrained test models.
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <tf2/buffer_core.h>
@@ -590,9 +592,18 @@ TEST(FramePipelineAlign, RelativeModelIsAlignedAndSteady) {
   EXPECT_LT(std::sqrt(var) / mean, 0.01);
   EXPECT_GT(r.align.support, 0);
   EXPECT_TRUE(std::isfinite(r.align.residual_m));
-  // Floor pixels come out at the floor's depth h / s (bottom row centre, model pixel (15.5, 23)).
+  // Floor pixels come out at the floor's depth h / s. With roll 0 the floor's z-depth is the same
+  // along an image row, so the bottom row's median is compared: one pixel carries the model's 2 %
+  // noise, and its draw depends on how much of LibTorch's random stream earlier tests used (a single
+  // pixel was 6.4 % off in one full-suite run against the 5 % bound).
   const double s = std::sin(70 * kDeg) * (47 - 23.5) / 50.0 + std::cos(70 * kDeg);
-  EXPECT_NEAR(r.depth.at<float>(47, 32), 1.2 / s, 0.05 * 1.2 / s);
+  std::vector<float> row;
+  for (int u = 0; u < r.depth.cols; ++u) {
+    if (std::isfinite(r.depth.at<float>(47, u))) row.push_back(r.depth.at<float>(47, u));
+  }
+  ASSERT_GE(row.size(), 32u);
+  std::nth_element(row.begin(), row.begin() + row.size() / 2, row.end());
+  EXPECT_NEAR(row[row.size() / 2], 1.2 / s, 0.05 * 1.2 / s);
   EXPECT_EQ(r.prior.source, PriorSource::kFixed);
 }
 
