@@ -39,8 +39,7 @@ bool littleEndianHost() {
 // OpenCV chooses its decoder by a file's first bytes, not by its name: without this check a ".tif"
 // holding a PFM float map would be accepted as depth, and any other format's decoder (JPEG 2000,
 // PNG, ...) would parse bytes that this reader was only ever meant to hand to libtiff.
-bool hasTiffSignature(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
+bool hasTiffSignature(std::istream& in) {
   unsigned char b[4];
   if (!in.read(reinterpret_cast<char*>(b), 4)) return false;
   const bool little = b[0] == 'I' && b[1] == 'I' && b[3] == 0 && (b[2] == 42 || b[2] == 43);
@@ -274,7 +273,8 @@ void writeFloatTiff(const std::string& path, const std::vector<cv::Mat>& planes)
 std::vector<cv::Mat> readFloatTiff(const std::string& path) {
   std::vector<cv::Mat> pages;
   bool ok = false;
-  if (std::ifstream(path, std::ios::binary) && !hasTiffSignature(path)) {  // a missing file: reported below
+  std::ifstream probe(path, std::ios::binary);
+  if (probe && !hasTiffSignature(probe)) {  // a missing or unreadable file is reported below
     throw InputError("cannot read '" + path + "': not a TIFF file (it does not start with a TIFF signature, "
                      "II*. or MM.*); depth and pose maps are read from 32-bit float TIFF or NPY files");
   }
