@@ -28,10 +28,11 @@ STOP=0
 jobs_on_signal() {
   STOP=1
   say "stop requested: checkpointing the running trainings"
+  touch "$RUN/stop"   # for jobs that wait on another job rather than run a command
   local f
   for f in "$RUN"/*.pid; do
     [ -e "$f" ] || continue
     kill -TERM "$(basename "$f" .pid)" 2>/dev/null || true
   done
 }
-jobs_trap_stop() { trap jobs_on_signal INT TERM; }
+jobs_trap_stop() { rm -f "$RUN/stop"; trap jobs_on_signal INT TERM; }

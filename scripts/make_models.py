@@ -19,12 +19,21 @@ Architectures:
            with batch N x B (the distributed tests use it).
   posenet  a ResNet18-style regressor RGB -> (pitch, roll, height), for CPP_pred.
 
+--weights-from PARENT.pt makes a depth model at another input size (--width, --height) that starts from
+a trained parent's weights: the architectures are fully convolutional, so every weight carries over.
+Architecture, pose encoding, CPP ceiling and depth range come from the parent's contract (the other
+flags must not contradict it); `padepth train --init` then fine-tunes it at the new size (the robot
+recipe's quality model, scripts/train_robot_models.sh).
+
 Examples:
   /usr/bin/python3 scripts/make_models.py --arch unet --encoding cpp --width 160 --height 120 --out /tmp/unet_cpp.pt
+  /usr/bin/python3 scripts/make_models.py --weights-from models/default_cpp_pda.pt --width 256 --height 192 --out /tmp/q.pt
   /usr/bin/python3 scripts/make_models.py --arch posenet --width 160 --height 120 --out /tmp/pose.pt
 """
 import argparse
+import hashlib
 import json
+import os
 import sys
 
 import torch
@@ -145,7 +154,9 @@ class PoseNet(nn.Module):
 
 def build(args):
     torch.manual_seed(args.seed)
-    if args.arch == "posenet":
+    if getattr(args, "weights_from", None) is not None:
+        model, contract = resize_from(args)
+    elif args.arch == "posenet":
         model = PoseNet(args.base)
         contract = {
             "format": CONTRACT_FORMAT, "kind": "pose",
@@ -173,7 +184,8 @@ def build(args):
                       "formula": "y' = ((y - 1) / 9 - 0.5) * 2"},
         }
     contract["parameters"] = int(sum(p.numel() for p in model.parameters()))
-    contract["init_seed"] = args.seed
+    if getattr(args, "weights_from", None) is None:
+        contract["init_seed"] = args.seed
     contract["training"] = None
     model.eval()
     scripted = torch.jit.script(model)
@@ -189,21 +201,73 @@ def build(args):
         args.out, args.arch, contract["parameters"], c, args.height, args.width))
 
 
+def read_contract(path):
+    extra = {CONTRACT_FILE: ""}
+    try:
+        module = torch.jit.load(path, map_location="cpu", _extra_files=extra)
+    except Exception as e:  # noqa: BLE001 - torch raises several kinds for a bad file
+        sys.exit("make_models.py: --weights-from %s: cannot load it as a TorchScript model (%s)" % (path, e))
+    if not extra[CONTRACT_FILE]:
+        sys.exit("make_models.py: --weights-from %s: no %s inside; it is not a pose_aware_depth model"
+                 % (path, CONTRACT_FILE))
+    return module, json.loads(extra[CONTRACT_FILE])
+
+
+def resize_from(args):
+    """The parent's weights and contract at a new input size (see the module docstring)."""
+    parent, pc = read_contract(args.weights_from)
+    if pc.get("kind") != "depth":
+        sys.exit("make_models.py: --weights-from %s is a %s model; only depth models can be resized"
+                 % (args.weights_from, pc.get("kind")))
+    arch = pc["architecture"]
+    given = {"arch": arch["name"], "base": arch["base_width"], "poolings": arch["poolings"],
+             "encoding": pc["pose_encoding"]}
+    for k, v in given.items():
+        if getattr(args, k) is not None and getattr(args, k) != v:
+            sys.exit("make_models.py: --%s %s contradicts --weights-from %s (%s); leave it out"
+                     % (k, getattr(args, k), args.weights_from, v))
+        setattr(args, k, v)
+    args.ceiling, args.tau = pc["ceiling_m"], pc["clip_tau_m"]
+    div = 2 ** args.poolings
+    if args.width % div or args.height % div:
+        sys.exit("make_models.py: --width %d and --height %d must divide by 2^poolings = %d"
+                 % (args.width, args.height, div))
+    layout = ENCODING_CHANNELS[args.encoding]
+    model = UNet(len(layout), args.base, args.poolings, args.arch == "compact",
+                 args.arch == "unet_gn", args.arch == "unet_lite")
+    model.load_state_dict(parent.state_dict(), strict=True)
+    contract = {k: v for k, v in pc.items() if k not in ("training", "input")}
+    contract["input"] = dict(pc["input"], width=args.width, height=args.height)
+    with open(args.weights_from, "rb") as f:
+        digest = hashlib.sha256(f.read()).hexdigest()
+    contract["weights_from"] = {"model": os.path.basename(args.weights_from), "sha256": digest,
+                                "input": [pc["input"]["width"], pc["input"]["height"]],
+                                "training": pc.get("training")}
+    contract["training"] = None
+    return model, contract
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--arch", choices=["unet", "unet_lite", "compact", "unet_gn", "posenet"], default="unet",
+    p.add_argument("--arch", choices=["unet", "unet_lite", "compact", "unet_gn", "posenet"], default=None,
                    help="unet_lite: 1x1 reductions before each upsampling (a cheaper decoder)")
-    p.add_argument("--encoding", choices=sorted(ENCODING_CHANNELS), default="cpp",
-                   help="pose channels beside RGB (depth models only)")
+    p.add_argument("--encoding", choices=sorted(ENCODING_CHANNELS), default=None,
+                   help="pose channels beside RGB (depth models only; default cpp)")
     p.add_argument("--width", type=int, default=160, help="model input width, pixels")
     p.add_argument("--height", type=int, default=120, help="model input height, pixels")
-    p.add_argument("--base", type=int, default=16, help="width of the first level")
-    p.add_argument("--poolings", type=int, default=3, help="number of 2x2 poolings (unet, compact)")
+    p.add_argument("--base", type=int, default=None, help="width of the first level (default 16)")
+    p.add_argument("--poolings", type=int, default=None, help="number of 2x2 poolings (unet, compact; default 3)")
     p.add_argument("--ceiling", type=float, default=3.0, help="CPP ceiling height C, m")
     p.add_argument("--tau", type=float, default=20.0, help="CPP-Clip tau, m")
     p.add_argument("--seed", type=int, default=0, help="weight initialisation seed")
+    p.add_argument("--weights-from", metavar="PARENT.pt", default=None,
+                   help="start from a trained depth model's weights at this --width / --height")
     p.add_argument("--out", required=True, help="output .pt")
     args = p.parse_args()
+    if args.weights_from is None:
+        for k, v in (("arch", "unet"), ("encoding", "cpp"), ("base", 16), ("poolings", 3)):
+            if getattr(args, k) is None:
+                setattr(args, k, v)
     build(args)
 
 

@@ -13,7 +13,10 @@ import os
 import re
 import sys
 
-MODELS = ["default_cpp_pda", "default_vanilla", "quality_cpp_pda", "pose_regressor"]
+# Stage 1 (Natural only) and stage 2 (Natural + Uniform) of the depth models, then the rest.
+MODELS = ["default_cpp_pda.stage1", "default_vanilla.stage1", "default_cpp_pda", "default_vanilla",
+          "quality_cpp_pda", "pose_regressor"]
+DEPTH_MODELS = ["default_cpp_pda", "default_vanilla", "quality_cpp_pda"]
 VAL_RE = re.compile(r"validation at step (\d+): loss ([0-9.eE+-]+)(?: \(pitch ([0-9.]+) deg, roll ([0-9.]+) deg, "
                     r"height ([0-9.]+) m\))?")
 STEP_RE = re.compile(r"step (\d+)/(\d+)\s.*\s([0-9.]+) samples/s")
@@ -85,8 +88,11 @@ def main():
     flags = cfg.get("SYNTH_FLAGS", "")
     out.append("Training data: Natural = `padepth synth --preset interiornet --count %s --seed 21 %s` (320x240, "
                "f = 300 px), Uniform = `padepth synth --preset uniform --count %s --seed 22 %s`; each folder's "
-               "scene-wise `splits/` train / val. Depth models train on Natural train and are selected by Natural "
-               "val; the pose regressor trains on Uniform train. Test sets (the issue's targets), rendered with "
+               "scene-wise `splits/` train / val; Natural + Uniform = the two merged by `scripts/merge_datasets.py`. "
+               "Depth models: stage 1 (`MODEL.stage1`) on Natural train, selected by Natural val; stage 2 (the "
+               "shipped `MODEL`) from stage 1's weights on Natural + Uniform train, selected by Natural + Uniform "
+               "val; `quality_cpp_pda` starts from `default_cpp_pda`'s weights at its larger input. The pose "
+               "regressor trains on Natural + Uniform train. Test sets (the issue's targets), rendered with "
                "synth's defaults in rooms of other seeds: Natural test = `--preset interiornet --count %s --seed 23`, "
                "Uniform test = `--preset uniform --count %s --seed 24`, every frame.\n"
                % (cfg.get("N_NATURAL", "?"), flags, cfg.get("N_UNIFORM", "?"), flags, cfg.get("N_TEST", "?"),
@@ -110,19 +116,24 @@ def main():
         out.append("| `%s` | %s | %d / %d | %s | %s | %.1f h |" % (
             m, "done" if done else "running or interrupted", lg["step"], lg["planned"], best_txt,
             fmt(lg["rate"], 2), lg["wall_s"] / 3600.0))
-    out.append("\nWall time counts finished or interrupted runs of the trainer (niced 19 on a shared 2-core "
-               "machine: it stretches with the load).\n")
+    out.append("\nWall time counts finished or interrupted runs of the trainer (niced, on a shared 2-core "
+               "machine: it stretches with the load). A stage-1 row planned for more than STAGE1_STEPS ran as "
+               "the start of a longer run with the same schedule (STAGE1_HORIZON) and was stopped past "
+               "STAGE1_STEPS; its saved weights are those of its best validation at or before STAGE1_STEPS, "
+               "what the script's own stage 1 saves.\n")
 
     out.append("## Validation curves\n")
     out.append("Validation loss every %s steps (depth: L1 on log-normalised depth over 0.25-10 m; pose: mean of "
                "|pitch rad|, |roll rad|, |height m|).\n" % cfg.get("VAL_EVERY", "?"))
-    steps = sorted({v[0] for m in MODELS if logs.get(m) for v in logs[m]["vals"]})
+    curves = [m for m in MODELS if logs.get(m) and logs[m]["vals"]]
+    steps = sorted({v[0] for m in curves for v in logs[m]["vals"]})
     if steps:
-        out.append("| step | " + " | ".join("`%s`" % m for m in MODELS) + " |")
-        out.append("|---|" + "---|" * len(MODELS))
+        out.append("Each stage counts its own steps.\n")
+        out.append("| step | " + " | ".join("`%s`" % m for m in curves) + " |")
+        out.append("|---|" + "---|" * len(curves))
         for s in steps:
             row = []
-            for m in MODELS:
+            for m in curves:
                 v = [x for x in (logs[m]["vals"] if logs.get(m) else []) if x[0] == s]
                 row.append("%.4f%s" % (v[-1][1], " *" if v[-1][2] else "") if v else "")
             out.append("| %d | %s |" % (s, " | ".join(row)))
@@ -157,7 +168,7 @@ def main():
                "`default_vanilla`), 0.25-1 m (near obstacles), 0.25-10 m (the models' range).\n")
     any_final = False
     table = ["| model | test | range | AbsRel | RMSE (m) | delta1 |", "|---|---|---|---|---|---|"]
-    for m in MODELS[:3]:
+    for m in DEPTH_MODELS:
         for ts in ("natural", "uniform"):
             for tag, label in (("range_1_10", "1-10 m"), ("range_0.25_1", "0.25-1 m"), ("range_0.25_10", "0.25-10 m")):
                 p = os.path.join(work, "evals", "%s--%s_test--%s.json" % (m, ts, tag))

@@ -4,13 +4,21 @@
 #   default_cpp_pda   UNet (unet_lite: the cheaper decoder) base 16, 3 poolings, 160x120, mode both
 #                     (CPP + PDA): the fast model
 #   default_vanilla   the same, RGB only (mode vanilla), the same recipe, for A/B
-#   quality_cpp_pda   the same architecture at a larger input (QUALITY_W x QUALITY_H), mode both
-#   pose_regressor    posenet base 16, 160x120, on Uniform poses (train-pose --pda)
-# Data: padepth synth --realism all (every generator realism option). Recipe of the depth models:
-# depth [0.25, 10] m, log normalisation; photometric augmentation (all
-# operations); cosine learning-rate decay from 1e-3 to 1e-5 over the model's steps after a 300-step
-# warm-up; Adam betas (0.5, 0.999); batch 8 frames (16 inputs with PDA; the RGB-only model takes 16
-# frames, so every model sees 16 inputs per step); one LibTorch thread per training.
+#   quality_cpp_pda   default_cpp_pda's weights at a larger input (QUALITY_W x QUALITY_H, make_models.py
+#                     --weights-from), fine-tuned there on Natural + Uniform, mode both
+#   pose_regressor    posenet base 16, 160x120, on Natural + Uniform poses (train-pose --pda)
+# Data: padepth synth --realism all (every generator realism option). Recipe of the depth models, in
+# two stages, each the best weights by validation:
+#   stage 1 (MODEL.stage1.pt): from scratch on Natural train (selected by Natural val), cosine decay
+#     from 1e-3 over STAGE1_HORIZON steps after a 300-step warm-up, stopped after STAGE1_STEPS;
+#   stage 2 (MODEL.pt): from stage 1's weights on Natural + Uniform train (scripts/merge_datasets.py;
+#     selected by Natural + Uniform val), cosine decay from STAGE2_LR to STAGE2_LR x
+#     STAGE2_LR_MIN_FACTOR over STAGE2_STEPS after a STAGE2_WARMUP-step warm-up.
+# Robot cameras take any pose, so the robot models see Uniform poses in training (the paper
+# reproduction, scripts/reproduce_paper.sh, trains on Natural only, as the paper). Both stages: depth
+# [0.25, 10] m, log normalisation; photometric augmentation (all operations); Adam betas (0.5, 0.999);
+# batch 8 frames (16 inputs with PDA; the RGB-only model takes 16 frames, so every model sees 16
+# inputs per step); one LibTorch thread per training.
 #
 # Usage: scripts/train_robot_models.sh [--work DIR] [--jobs N] [--results FILE] [--collect-only] [--dry-run]
 #   --work DIR      work folder (default build_robot/, outside git; datasets, models, logs, evals)
@@ -58,12 +66,15 @@ case "$JOBS" in ''|*[!0-9]*|0) echo "train_robot_models: --jobs must be a positi
 # ---- configuration ----------------------------------------------------------------------------------
 NICE="${NICE:-19}"
 MONITOR_S="${MONITOR_S:-900}"
-# Measured on an idle core: 2.4 s per step at 160x120 (16 inputs), so 8000 steps (~20 epochs of the
-# Natural training split) take ~5.3 core-hours, well inside the 12-16 core-hour budget per model: the
-# cosine decay ends the run, and the validation curve in the report shows whether it had plateaued.
-STEPS_DEFAULT="${STEPS_DEFAULT:-8000}"
-STEPS_VANILLA="${STEPS_VANILLA:-8000}"
-STEPS_QUALITY="${STEPS_QUALITY:-4000}"    # ~2.6x the pixels per step: ~7 core-hours
+# About 1.8-2.4 s per step at 160x120 (16 inputs) on one core. Stage 1 was planned as one 8000-step
+# Natural run; its Uniform figure stopped improving by step 2000-2500 while Natural validation still
+# fell (docs/ROBOT_TRAINING.md), so it ends at STAGE1_STEPS with the 8000-step schedule's learning
+# rate, and stage 2 adds Uniform poses: ~1.5 + ~1.7 core-hours per model, inside the 12-16 budget.
+STAGE1_HORIZON="${STAGE1_HORIZON:-8000}"
+STAGE1_STEPS="${STAGE1_STEPS:-2500}"
+STAGE2_STEPS="${STAGE2_STEPS:-3000}"
+STAGE2_LR="${STAGE2_LR:-5e-4}"; STAGE2_WARMUP="${STAGE2_WARMUP:-100}"; STAGE2_LR_MIN_FACTOR="${STAGE2_LR_MIN_FACTOR:-0.02}"
+STEPS_QUALITY="${STEPS_QUALITY:-1500}"    # ~2.6x the pixels per step, from default_cpp_pda's weights
 STEPS_POSE="${STEPS_POSE:-4000}"
 QUALITY_W="${QUALITY_W:-256}"; QUALITY_H="${QUALITY_H:-192}"
 # make_models.py architecture of the depth models: unet_lite's forward takes ~30 % less than unet's on
@@ -76,18 +87,21 @@ N_TEST="${N_TEST:-600}"                   # each test set: interiornet seed 23, 
 VAL_EVERY="${VAL_EVERY:-500}"
 SYNTH_FLAGS="${SYNTH_FLAGS---realism all}"  # generator realism (docs/TRAINING.md); SYNTH_FLAGS= for none
 WARMUP=300; LR=1e-3; LR_MIN_FACTOR=0.01; SEED=1
-RECIPE=(--depth-range 0.25,10 --depth-normalisation log --photometric all --lr-schedule cosine
-        --warmup-steps "$WARMUP" --lr "$LR" --lr-min-factor "$LR_MIN_FACTOR")
+RECIPE=(--depth-range 0.25,10 --depth-normalisation log --photometric all --lr-schedule cosine)
+STAGE1_LR=(--warmup-steps "$WARMUP" --lr "$LR" --lr-min-factor "$LR_MIN_FACTOR")
+STAGE2_LR_FLAGS=(--warmup-steps "$STAGE2_WARMUP" --lr "$STAGE2_LR" --lr-min-factor "$STAGE2_LR_MIN_FACTOR")
 config_text() {
   local v
-  for v in STEPS_DEFAULT STEPS_VANILLA STEPS_QUALITY STEPS_POSE QUALITY_W QUALITY_H ARCH N_NATURAL N_UNIFORM \
-           N_TEST VAL_EVERY SYNTH_FLAGS WARMUP LR LR_MIN_FACTOR SEED; do
+  for v in STAGE1_HORIZON STAGE1_STEPS STAGE2_STEPS STAGE2_LR STAGE2_WARMUP STAGE2_LR_MIN_FACTOR STEPS_QUALITY \
+           STEPS_POSE QUALITY_W QUALITY_H ARCH N_NATURAL N_UNIFORM N_TEST VAL_EVERY SYNTH_FLAGS WARMUP LR \
+           LR_MIN_FACTOR SEED; do
     printf '%s=%s\n' "$v" "${!v}"
   done
 }
 
 WORK="$(realpath -m "$WORK")"
 DATA_NAT="$WORK/data/natural"; DATA_UNI="$WORK/data/uniform"   # training data (realism on)
+DATA_BOTH="$WORK/data/natural_uniform"                          # the two merged (stage 2, pose regressor)
 TEST_NAT="$WORK/data/natural_test"; TEST_UNI="$WORK/data/uniform_test"  # test sets: synth's defaults
 MODELS="$WORK/models"; LOGS="$WORK/logs"; EVALS="$WORK/evals"; RUN="$WORK/run"
 say() { echo "[train_robot_models $(date +%H:%M:%S)] $*" >&2; [ "$DRY" = 1 ] || echo "$(date -u +%FT%TZ) $*" >> "$LOGS/progress.log"; }
@@ -141,31 +155,62 @@ make_data() {  # dir preset count seed [synth flags...]
 make_data "$DATA_NAT" interiornet "$N_NATURAL" 21 $SYNTH_FLAGS
 # shellcheck disable=SC2086
 make_data "$DATA_UNI" uniform "$N_UNIFORM" 22 $SYNTH_FLAGS
+if [ ! -f "$DATA_BOTH/frames.csv" ] || [ "$DRY" = 1 ]; then
+  say "merge Natural + Uniform -> $DATA_BOTH"
+  run "$PY" "$ROOT/scripts/merge_datasets.py" --out "$DATA_BOTH" "$DATA_NAT" "$DATA_UNI" || exit 1
+fi
 # The tests of the issue's targets: rendered with synth's defaults (today's look), rooms of other seeds.
 make_data "$TEST_NAT" interiornet "$N_TEST" 23
 make_data "$TEST_UNI" uniform "$N_TEST" 24
 
 # ---- trainings --------------------------------------------------------------------------------------
 
-train_depth() {  # name mode width height steps batch
-  local name="$1" mode="$2" w="$3" h="$4" steps="$5" batch="$6" out resume=()
+# One training of the recipe, resumable: train_run NAME EXTRA_FLAGS... (MODELS/NAME.pt, LOGS/NAME.log).
+train_run() {
+  local name="$1" out resume=(); shift
   out="$MODELS/$name.pt"
   [ -f "$out.done" ] && return 0
   [ -f "$out.ckpt" ] && resume=(--resume)
-  [ "$DRY" = 0 ] && say "train $name (mode $mode, ${w}x$h, $steps steps)${resume:+, resuming}"
-  run "$PADEPTH" train --data "$DATA_NAT" --train-list splits/train.txt --val-list splits/val.txt \
-    --mode "$mode" --arch "$ARCH" --base 16 --poolings 3 --width "$w" --height "$h" --epochs 100000 \
-    --max-steps "$steps" --lr-steps "$steps" --val-every "$VAL_EVERY" --batch "$batch" "${RECIPE[@]}" \
-    --threads 1 --workers 1 --seed "$SEED" --out "$out" "${resume[@]}" >> "$(logfile "$name")" 2>&1 || return $?
+  [ "$DRY" = 0 ] && say "train $name${resume:+, resuming}"
+  run "$PADEPTH" train "$@" --epochs 100000 --val-every "$VAL_EVERY" "${RECIPE[@]}" --threads 1 --workers 1 \
+    --seed "$SEED" --out "$out" "${resume[@]}" >> "$(logfile "$name")" 2>&1 || return $?
   [ "$DRY" = 1 ] || touch "$out.done"
+}
+
+train_depth() {  # name mode batch: stage 1 from scratch on Natural, stage 2 on Natural + Uniform
+  local name="$1" mode="$2" batch="$3"
+  train_run "$name.stage1" --data "$DATA_NAT" --train-list splits/train.txt --val-list splits/val.txt \
+    --mode "$mode" --arch "$ARCH" --base 16 --poolings 3 --width 160 --height 120 --batch "$batch" \
+    --max-steps "$STAGE1_STEPS" --lr-steps "$STAGE1_HORIZON" "${STAGE1_LR[@]}" || return $?
+  train_run "$name" --data "$DATA_BOTH" --train-list splits/train.txt --val-list splits/val.txt \
+    --mode "$mode" --init "$MODELS/$name.stage1.pt" --batch "$batch" \
+    --max-steps "$STAGE2_STEPS" --lr-steps "$STAGE2_STEPS" "${STAGE2_LR_FLAGS[@]}"
+}
+
+# The quality model: default_cpp_pda's weights at QUALITY_W x QUALITY_H, fine-tuned on Natural + Uniform
+# with stage 2's schedule. Waits for default_cpp_pda (the jobs run side by side).
+train_quality() {
+  local init="$MODELS/quality_cpp_pda.init.pt"
+  [ -f "$MODELS/quality_cpp_pda.pt.done" ] && return 0
+  while [ "$DRY" = 0 ] && [ ! -f "$MODELS/default_cpp_pda.pt.done" ]; do
+    [ -f "$RUN/stop" ] && return 130
+    sleep 30
+  done
+  if [ ! -f "$init" ] || [ "$DRY" = 1 ]; then
+    run "$PY" "$ROOT/scripts/make_models.py" --weights-from "$MODELS/default_cpp_pda.pt" \
+      --width "$QUALITY_W" --height "$QUALITY_H" --out "$init" >> "$(logfile quality_cpp_pda)" 2>&1 || return $?
+  fi
+  train_run quality_cpp_pda --data "$DATA_BOTH" --train-list splits/train.txt --val-list splits/val.txt \
+    --mode both --init "$init" --batch 8 --max-steps "$STEPS_QUALITY" --lr-steps "$STEPS_QUALITY" \
+    "${STAGE2_LR_FLAGS[@]}"
 }
 
 train_pose() {
   local out="$MODELS/pose_regressor.pt" resume=()
   [ -f "$out.done" ] && return 0
   [ -f "$out.ckpt" ] && resume=(--resume)
-  [ "$DRY" = 0 ] && say "train-pose pose_regressor (Uniform poses, $STEPS_POSE steps)${resume:+, resuming}"
-  run "$PADEPTH" train-pose --data "$DATA_UNI" --train-list splits/train.txt --val-list splits/val.txt \
+  [ "$DRY" = 0 ] && say "train-pose pose_regressor (Natural + Uniform poses, $STEPS_POSE steps)${resume:+, resuming}"
+  run "$PADEPTH" train-pose --data "$DATA_BOTH" --train-list splits/train.txt --val-list splits/val.txt \
     --base 16 --width 160 --height 120 --epochs 100000 --max-steps "$STEPS_POSE" --lr-steps "$STEPS_POSE" \
     --val-every "$VAL_EVERY" --batch 16 --pda --photometric all --lr-schedule cosine --warmup-steps "$WARMUP" \
     --lr "$LR" --lr-min-factor "$LR_MIN_FACTOR" --threads 1 --workers 1 --seed "$SEED" --out "$out" \
@@ -212,14 +257,16 @@ interim_eval() {  # name
 job() {  # kind name...
   case "$1" in
     depth) shift; train_depth "$@" && final_evals "$1" ;;
+    quality) train_quality && final_evals quality_cpp_pda ;;
     pose) train_pose ;;
   esac
 }
 
-JOBS_LIST=("depth default_cpp_pda both 160 120 $STEPS_DEFAULT 8"
-           "depth default_vanilla vanilla 160 120 $STEPS_VANILLA 16"
-           "depth quality_cpp_pda both $QUALITY_W $QUALITY_H $STEPS_QUALITY 8"
-           "pose pose_regressor")
+# The quality model starts from default_cpp_pda's weights: last, so that it rarely waits.
+JOBS_LIST=("depth default_cpp_pda both 8"
+           "depth default_vanilla vanilla 16"
+           "pose pose_regressor"
+           "quality")
 if [ "$DRY" = 1 ]; then
   for j in "${JOBS_LIST[@]}"; do
     echo "  $j"
@@ -251,7 +298,9 @@ while :; do
     fi
   done
   if [ $(( $(date +%s) - last_monitor )) -ge "$MONITOR_S" ] && [ "$STOP" = 0 ]; then
-    for n in default_cpp_pda default_vanilla quality_cpp_pda; do interim_eval "$n"; done
+    for n in default_cpp_pda.stage1 default_vanilla.stage1 default_cpp_pda default_vanilla quality_cpp_pda; do
+      interim_eval "$n"
+    done
     collect
     last_monitor=$(date +%s)
   fi
