@@ -71,6 +71,36 @@ def fmt(v, nd=3):
     return "–" if v is None else ("%.*f" % (nd, v))
 
 
+def pitch_tables(work):
+    """Pooled AbsRel per 10-degree pitch bin of the final 1-10 m evaluations, a table per test set."""
+    out = []
+    for ts in ("natural", "uniform"):
+        rows, labels = [], []
+        for m in DEPTH_MODELS:
+            _, j = metric(os.path.join(work, "evals", "%s--%s_test--range_1_10.json" % (m, ts)))
+            if j is None:
+                continue
+            bins = {b["label"]: b for b in j["metrics"].get("breakdown", {}).get("pitch", [])}
+            for lb in bins:
+                if lb not in labels:
+                    labels.append(lb)
+            rows.append((m, bins))
+        if not rows:
+            continue
+        labels.sort(key=lambda lb: float(lb.strip("[").split(",")[0]))
+        out.append("Per pitch bin, %s test, 1-10 m: pooled AbsRel (frames in the bin):\n" % ts.capitalize())
+        out.append("| model | " + " | ".join(lb.replace(" deg", "") for lb in labels) + " |")
+        out.append("|---|" + "---|" * len(labels))
+        for m, bins in rows:
+            cells = []
+            for lb in labels:
+                b = bins.get(lb)
+                cells.append("%s (%d)" % (fmt(b["pooled"]["abs_rel"]), b["frames_used"]) if b else "–")
+            out.append("| `%s` | %s |" % (m, " | ".join(cells)))
+        out.append("")
+    return out
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--work", required=True)
@@ -180,6 +210,7 @@ def main():
                                                                      fmt(metric(p, "rmse")[0]), fmt(metric(p, "delta1")[0])))
     out.extend(table if any_final else ["None yet (a model is scored when its training is done).\n"])
     out.append("")
+    out.extend(pitch_tables(work))
     with open(a.out + ".tmp", "w") as f:
         f.write("\n".join(out) + "\n")
     os.replace(a.out + ".tmp", a.out)

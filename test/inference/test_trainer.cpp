@@ -97,6 +97,7 @@ class TrainerTest : public ::testing::Test {
     models_["none"] = root_ + "/unet_none.pt";
     models_["cpp"] = root_ + "/unet_cpp.pt";
     models_["pose"] = root_ + "/posenet.pt";
+    models_["cpp_resized"] = root_ + "/unet_cpp_48x32.pt";
     const std::string py = root_ + "/make.py";
     std::ofstream(py) << "import argparse, sys\n"
                       << "sys.path.insert(0, '" << PADEPTH_SOURCE_DIR << "/scripts')\n"
@@ -108,7 +109,12 @@ class TrainerTest : public ::testing::Test {
                       << "    return argparse.Namespace(**d)\n"
                       << "mm.build(ns(encoding='none', out='" << models_["none"] << "'))\n"
                       << "mm.build(ns(encoding='cpp', out='" << models_["cpp"] << "'))\n"
-                      << "mm.build(ns(arch='posenet', out='" << models_["pose"] << "'))\n";
+                      << "mm.build(ns(arch='posenet', out='" << models_["pose"] << "'))\n"
+                      // The cpp model's weights at 48x32 (make_models.py --weights-from; another seed, so that only
+                      // copied weights compute the same).
+                      << "mm.build(ns(arch=None, encoding=None, base=None, poolings=None, width=48, height=32, seed=4,\n"
+                      << "            weights_from='" << models_["cpp"] << "', out='" << models_["cpp_resized"]
+                      << "'))\n";
     const std::string cmd = "/usr/bin/python3 " + py + " > " + root_ + "/make.log 2>&1";
     make_models_rc_ = std::system(cmd.c_str());
     setTorchThreads(kThreads);
@@ -567,6 +573,58 @@ TEST_F(TrainerTest, ResamplingAndCropModesRun) {
     EXPECT_EQ(r.record["options"]["cda"], m == TrainMode::kCda);
     EXPECT_TRUE(fs::exists(o.out));
   }
+}
+
+// make_models.py --weights-from: the parent's weights at another input size. The UNet is fully
+// convolutional, so on one input the two compute the same; the contract names the parent and its new
+// size, and the trainer fine-tunes it at that size.
+TEST_F(TrainerTest, ResizedParentKeepsItsWeightsAndFineTunes) {
+  // LibTorch is private to the inference layer, so the two forwards run in Debian's Python torch.
+  const std::string py = root_ + "/compare_resized.py";
+  std::ofstream(py) << "import torch\n"
+                    << "torch.manual_seed(3)\n"
+                    << "a = torch.jit.load('" << models_["cpp"] << "').eval()\n"
+                    << "b = torch.jit.load('" << models_["cpp_resized"] << "').eval()\n"
+                    << "x = torch.rand(2, 4, 32, 48) * 2 - 1\n"
+                    << "with torch.no_grad():\n"
+                    << "    ya, yb = a(x), b(x)\n"
+                    << "assert ya.shape == yb.shape == (2, 1, 32, 48), (ya.shape, yb.shape)\n"
+                    << "d = float((ya - yb).abs().max())\n"
+                    << "print('max |difference| %.3g' % d)\n"
+                    << "raise SystemExit(0 if d < 1e-6 else 1)\n";
+  const int cmp = std::system(("/usr/bin/python3 " + py + " > " + root_ + "/compare_resized.log 2>&1").c_str());
+  std::ifstream cmp_log(root_ + "/compare_resized.log");
+  const std::string cmp_out((std::istreambuf_iterator<char>(cmp_log)), std::istreambuf_iterator<char>());
+  EXPECT_TRUE(WIFEXITED(cmp) && WEXITSTATUS(cmp) == 0) << cmp_out;
+
+  {
+    DepthPredictor p(models_["cpp_resized"], std::numeric_limits<double>::quiet_NaN(), "cpu", /*optimise=*/false);
+    EXPECT_EQ(p.contract().input_width, 48);
+    EXPECT_EQ(p.contract().input_height, 32);
+    EXPECT_EQ(p.contract().pose_encoding, PoseEncoding::kCpp);
+    EXPECT_EQ(p.contract().document["weights_from"]["model"], "unet_cpp.pt");
+    EXPECT_EQ(p.contract().document["weights_from"]["input"], nlohmann::json::array({32, 24}));
+  }
+  TrainOptions o = tinyOptions(TrainMode::kBoth, "resized_tuned.pt");
+  o.model.init_path = models_["cpp_resized"];
+  o.epochs = 1;
+  const TrainReport r = Trainer(o, memoryData()).run();
+  EXPECT_GT(r.steps, 0);
+  DepthPredictor tuned(o.out);
+  EXPECT_EQ(tuned.contract().input_width, 48);
+  EXPECT_EQ(tuned.contract().input_height, 32);
+
+  // A flag that contradicts the parent is refused, naming both.
+  const std::string log = root_ + "/resize_bad.log";
+  const std::string cmd = "/usr/bin/python3 " + std::string(PADEPTH_SOURCE_DIR) + "/scripts/make_models.py --weights-from " +
+                          models_["cpp"] + " --encoding none --width 48 --height 32 --out " + root_ + "/bad.pt > " +
+                          log + " 2>&1";
+  const int status = std::system(cmd.c_str());
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) != 0);
+  std::ifstream f(log);
+  const std::string out((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  EXPECT_NE(out.find("--encoding none contradicts"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(root_ + "/bad.pt"));
 }
 
 TEST_F(TrainerTest, ModelModeMismatchIsAnError) {

@@ -2,6 +2,7 @@
 // depth near ground truth for the default model, on the 3 s hand-held sequence of the bag tests.
 // Bounds from measured values (models/default_*.pt as trained by scripts/make_default_models.sh);
 // retraining the models means re-measuring these.
+#include <cstdio>
 #include <fstream>
 #include <string>
 
@@ -36,6 +37,9 @@ TEST(DefaultModels, DepthNearGroundTruthThroughThePipeline) {
   const json& vanilla = j["models"][1]["metrics"];
   EXPECT_EQ(cpp["frames_used"].get<int>(), 45);
   EXPECT_DOUBLE_EQ(cpp["coverage"].get<double>(), 1.0);
+  std::printf("[ default models ] imu pose: CPP + PDA AbsRel %.3f, delta3 %.3f, RMSE %.3f m; RGB-only AbsRel %.3f\n",
+              cpp["pooled"]["abs_rel"].get<double>(), cpp["pooled"]["delta3"].get<double>(),
+              cpp["pooled"]["rmse"].get<double>(), vanilla["pooled"]["abs_rel"].get<double>());
   // Measured: CPP + PDA AbsRel 0.468, delta3 0.847; RGB-only AbsRel 0.702 (3 s hand-held sequence,
   // 160x120, pose from the simulated IMU). Bounds leave room for thread-count rounding only.
   EXPECT_LT(cpp["pooled"]["abs_rel"].get<double>(), 0.55) << cpp.dump();
@@ -48,6 +52,8 @@ TEST(DefaultModels, DepthNearGroundTruthThroughThePipeline) {
   // The tf pose gives nearly the same depth (IMU prior error about 1 deg): measured AbsRel 0.459.
   const json t = runBagEval(s.bag, " --model " + models_dir + "default_cpp_pda.pt", "tf",
                             bagtest::scratchDir() + "/default_models_tf");
+  std::printf("[ default models ] tf pose: CPP + PDA AbsRel %.3f\n",
+              t["models"][0]["metrics"]["pooled"]["abs_rel"].get<double>());
   EXPECT_NEAR(t["models"][0]["metrics"]["pooled"]["abs_rel"].get<double>(),
               cpp["pooled"]["abs_rel"].get<double>(), 0.05);
 }

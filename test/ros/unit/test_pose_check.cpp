@@ -205,6 +205,9 @@ TEST(PoseCheckPipeline, ShippedModelFloorIsTooCoarse) {
   RecordProperty("frames_observed", std::to_string(right.final_report.frames_observed));
   RecordProperty("pitch_offset_deg", std::to_string(right.final_report.pitch_offset_deg));
   RecordProperty("image_height_m", std::to_string(right.final_report.image_height_m));
+  std::cout << "shipped model, right prior: " << right.refused << " frames refused, " << right.final_report.frames_observed
+            << " observed in the last window, pitch offset " << right.final_report.pitch_offset_deg
+            << " deg, image height " << right.final_report.image_height_m << " m\n";
 }
 
 }  // namespace
