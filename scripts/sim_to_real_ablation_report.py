@@ -50,9 +50,11 @@ def main():
                "`scripts/ablate_sim_to_real.sh` (rerun it to refresh; it resumes). What ran: the robot models' "
                "recipe (CPP + PDA, %s base 16, 3 poolings, 160 x 120, depth 0.25-10 m with log "
                "normalisation, batch 8 frames, Adam, cosine decay from 1e-3 to 1e-5 after a %s-step "
-               "warm-up, one LibTorch thread) for **%s steps** per variant instead of the shipped models' "
-               "%s, with the two sim-to-real measures switched on and off:\n" %
-               (cfg.get("ARCH", "unet_lite"), cfg.get("WARMUP", "300"), steps, rcfg.get("STEPS_DEFAULT", "8000")))
+               "warm-up, one LibTorch thread, Natural training data only) for **%s steps** per variant instead of "
+               "the robot models' %s Natural steps plus %s Natural + Uniform steps (docs/TRAINING.md), with the "
+               "two sim-to-real measures switched on and off:\n" %
+               (cfg.get("ARCH", "unet_lite"), cfg.get("WARMUP", "300"), steps, rcfg.get("STAGE1_STEPS", "2500"),
+                rcfg.get("STAGE2_STEPS", "3000")))
     out.append("- generator realism: training data rendered with `padepth synth --realism all` "
                "(the robot training's own data) or with synth's defaults (same preset `interiornet`, "
                "%s frames, seed 21);" % rcfg.get("N_NATURAL", "4000"))
