@@ -152,6 +152,18 @@ class PoseNet(nn.Module):
         return self.fc(y) + self.offset
 
 
+def make_unet(args):
+    """The channel layout and an initialised UNet-family depth model for args (arch, encoding, base,
+    poolings, width, height)."""
+    div = 2 ** args.poolings
+    if args.width % div or args.height % div:
+        sys.exit("make_models.py: --width %d and --height %d must divide by 2^poolings = %d"
+                 % (args.width, args.height, div))
+    layout = ENCODING_CHANNELS[args.encoding]
+    return layout, UNet(len(layout), args.base, args.poolings, args.arch == "compact",
+                        args.arch == "unet_gn", args.arch == "unet_lite")
+
+
 def build(args):
     torch.manual_seed(args.seed)
     if getattr(args, "weights_from", None) is not None:
@@ -166,13 +178,7 @@ def build(args):
             "output": {"layout": ["pitch_rad", "roll_rad", "height_m"]},
         }
     else:
-        div = 2 ** args.poolings
-        if args.width % div or args.height % div:
-            sys.exit("make_models.py: --width %d and --height %d must divide by 2^poolings = %d"
-                     % (args.width, args.height, div))
-        layout = ENCODING_CHANNELS[args.encoding]
-        model = UNet(len(layout), args.base, args.poolings, args.arch == "compact",
-                     args.arch == "unet_gn", args.arch == "unet_lite")
+        layout, model = make_unet(args)
         contract = {
             "format": CONTRACT_FORMAT, "kind": "depth",
             "architecture": {"name": args.arch, "base_width": args.base, "poolings": args.poolings},
@@ -228,13 +234,7 @@ def resize_from(args):
                      % (k, getattr(args, k), args.weights_from, v))
         setattr(args, k, v)
     args.ceiling, args.tau = pc["ceiling_m"], pc["clip_tau_m"]
-    div = 2 ** args.poolings
-    if args.width % div or args.height % div:
-        sys.exit("make_models.py: --width %d and --height %d must divide by 2^poolings = %d"
-                 % (args.width, args.height, div))
-    layout = ENCODING_CHANNELS[args.encoding]
-    model = UNet(len(layout), args.base, args.poolings, args.arch == "compact",
-                 args.arch == "unet_gn", args.arch == "unet_lite")
+    _, model = make_unet(args)
     model.load_state_dict(parent.state_dict(), strict=True)
     contract = {k: v for k, v in pc.items() if k not in ("training", "input")}
     contract["input"] = dict(pc["input"], width=args.width, height=args.height)
