@@ -32,6 +32,7 @@ Examples:
 """
 import argparse
 import hashlib
+import io
 import json
 import os
 import sys
@@ -208,20 +209,23 @@ def build(args):
 
 
 def read_contract(path):
+    """The parent module, its contract and the SHA-256 of its file (one read of the file)."""
     extra = {CONTRACT_FILE: ""}
     try:
-        module = torch.jit.load(path, map_location="cpu", _extra_files=extra)
+        with open(path, "rb") as f:
+            data = f.read()
+        module = torch.jit.load(io.BytesIO(data), map_location="cpu", _extra_files=extra)
     except Exception as e:  # noqa: BLE001 - torch raises several kinds for a bad file
         sys.exit("make_models.py: --weights-from %s: cannot load it as a TorchScript model (%s)" % (path, e))
     if not extra[CONTRACT_FILE]:
         sys.exit("make_models.py: --weights-from %s: no %s inside; it is not a pose_aware_depth model"
                  % (path, CONTRACT_FILE))
-    return module, json.loads(extra[CONTRACT_FILE])
+    return module, json.loads(extra[CONTRACT_FILE]), hashlib.sha256(data).hexdigest()
 
 
 def resize_from(args):
     """The parent's weights and contract at a new input size (see the module docstring)."""
-    parent, pc = read_contract(args.weights_from)
+    parent, pc, digest = read_contract(args.weights_from)
     if pc.get("kind") != "depth":
         sys.exit("make_models.py: --weights-from %s is a %s model; only depth models can be resized"
                  % (args.weights_from, pc.get("kind")))
@@ -238,8 +242,6 @@ def resize_from(args):
     model.load_state_dict(parent.state_dict(), strict=True)
     contract = {k: v for k, v in pc.items() if k not in ("training", "input")}
     contract["input"] = dict(pc["input"], width=args.width, height=args.height)
-    with open(args.weights_from, "rb") as f:
-        digest = hashlib.sha256(f.read()).hexdigest()
     contract["weights_from"] = {"model": os.path.basename(args.weights_from), "sha256": digest,
                                 "input": [pc["input"]["width"], pc["input"]["height"]],
                                 "training": pc.get("training")}

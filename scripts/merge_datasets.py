@@ -57,15 +57,17 @@ def main():
 
     if os.path.exists(a.out):
         fail(f"{a.out} exists; the merge writes a new folder (remove it or name another)")
-    metas, rows_per_source, header = [], [], None
+    metas, rows_per_source, digests, header = [], [], [], None
     for src in a.sources:
         for need in ("frames.csv", "meta.json", "rgb", "depth"):
             if not os.path.exists(os.path.join(src, need)):
                 fail(f"{src}: no {need}; each source must be a dataset folder (docs/DATASET.md)")
         with open(os.path.join(src, "meta.json"), encoding="utf-8") as f:
             metas.append(json.load(f))
-        with open(os.path.join(src, "frames.csv"), newline="", encoding="utf-8") as f:
-            rows = list(csv.reader(f))
+        with open(os.path.join(src, "frames.csv"), "rb") as f:
+            raw = f.read()
+        digests.append(hashlib.sha256(raw).hexdigest())
+        rows = list(csv.reader(raw.decode("utf-8").splitlines()))
         if not rows or rows[0][:2] != ["id", "scene_id"]:
             fail(f"{src}/frames.csv: expected a header starting 'id,scene_id'")
         if header is None:
@@ -84,7 +86,7 @@ def main():
         os.makedirs(os.path.join(tmp, d))
     out_rows, new_id_of, scene_offset, next_id = [], [], 0, 0
     sources_meta = []
-    for src, rows, meta in zip(a.sources, rows_per_source, metas):
+    for src, rows, meta, digest in zip(a.sources, rows_per_source, metas, digests):
         mapping = {}
         max_scene = -1
         for r in rows:
@@ -96,8 +98,6 @@ def main():
             out_rows.append([str(next_id), str(scene + scene_offset)] + r[2:])
             max_scene = max(max_scene, scene)
             next_id += 1
-        with open(os.path.join(src, "frames.csv"), "rb") as f:
-            digest = hashlib.sha256(f.read()).hexdigest()
         sources_meta.append({"name": os.path.basename(os.path.normpath(src)), "frames": len(rows),
                              "first_id": next_id - len(rows), "scene_id_offset": scene_offset,
                              "frames_csv_sha256": digest, "meta": meta})
