@@ -313,6 +313,10 @@ void validateOptions(const TrainOptions& o) {
   if (!(std::isfinite(o.pda_scale) && o.pda_scale >= 0 && o.pda_scale <= kPdaMaxAngleLimitRad)) {
     bad("PDA scale must be in [0, pi/4] rad");
   }
+  if (!(o.pda_prob >= 0 && o.pda_prob <= 1)) bad("PDA probability (--pda-prob) must be in [0, 1]");
+  if (o.pda_replace && !(o.task == TrainTask::kDepth ? trainModeUsesPda(o.mode) : o.pose_pda)) {
+    bad("the replace PDA scheme (--pda-scheme replace) needs PDA: depth modes pda or both, or train-pose --pda");
+  }
   if (o.max_steps < 0) bad("max_steps must be >= 0");
   if (o.val_every < 0) bad("val_every must be >= 0");
   if (o.out.empty()) bad("no output model path (--out)");
@@ -490,6 +494,7 @@ nlohmann::json Trainer::Impl::fingerprint() const {
   if (!schedule.isConstant()) f["lr_schedule"] = schedule.toJson();
   if (aug.photometric.enabled) f["photometric"] = aug.photometric.toJson();
   if (opt.freeze_bn) f["freeze_bn"] = true;
+  if (aug.pda && aug.pda_replace) f["pda_scheme"] = {{"replace", aug.pda_prob}};
   if (opt.task == TrainTask::kDepth && aug.depth_range != DepthRange::paper()) {
     f["depth_range"] = {{"min_m", aug.depth_range.min_m}, {"max_m", aug.depth_range.max_m},
                         {"normalisation", depthNormalisationName(aug.depth_range.normalisation)}};
@@ -520,8 +525,10 @@ nlohmann::json Trainer::Impl::record(bool complete, double wall_s) const {
       {"resampling", static_cast<bool>(rs)},
       {"pda", aug.pda},
       {"pda_scale_rad", opt.pda_scale},
-      {"pda_scheme", aug.pda ? "joint: each frame as original and PDA-warped view in the same batch"
-                             : "none"},
+      {"pda_scheme", !aug.pda          ? "none"
+                     : aug.pda_replace ? "replace: each frame once, as its PDA-warped view with probability pda_prob"
+                                       : "joint: each frame as original and PDA-warped view in the same batch"},
+      {"pda_prob", aug.pda && aug.pda_replace ? nlohmann::json(aug.pda_prob) : nlohmann::json(nullptr)},
       {"max_steps", opt.max_steps},
       {"val_every", opt.val_every},
       {"workers", opt.workers},
@@ -975,6 +982,8 @@ Trainer::Trainer(const TrainOptions& options, TrainingData data) : impl_(new Imp
   s.device = parseTorchDevice(s.opt.device, s.opt.distributed ? s.opt.distributed->env().local_rank : 0);
   s.aug.flip_probability = s.opt.flip_probability;
   s.aug.pda_scale = s.opt.pda_scale;
+  s.aug.pda_replace = s.opt.pda_replace;
+  s.aug.pda_prob = s.opt.pda_prob;
   if (s.opt.task == TrainTask::kDepth) {
     s.aug.cda = trainModeUsesCda(s.opt.mode);
     s.aug.pda = trainModeUsesPda(s.opt.mode);

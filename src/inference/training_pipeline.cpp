@@ -40,7 +40,7 @@ std::vector<std::size_t> shuffledOrder(std::size_t n, std::mt19937_64& rng) {
 }
 
 int inputsPerJob(const SampleJob& job, const AugmentConfig& aug) {
-  return job.augment && aug.pda ? 2 : 1;
+  return job.augment && aug.pda && !aug.pda_replace ? 2 : 1;
 }
 
 namespace {
@@ -108,8 +108,9 @@ void buildBatch(const SampleSource& source, const BatchJobs& jobs, const Augment
       continue;
     }
     // Draw order per sample (fixed, so a key always gives the same views): flip (1 engine output),
-    // then CDA's crop or PDA's three angles. Augmentation happens at the source resolution; the
-    // builder then crops and scales exactly as the predictor will.
+    // then CDA's crop, or PDA's three angles (the replace scheme draws its coin first, and the angles
+    // only when it warps). Augmentation happens at the source resolution; the builder then crops and
+    // scales exactly as the predictor will.
     std::mt19937_64 rng(job.rng_key);
     s = randomFlip(s, rng, aug.flip_probability);
     if (aug.cda) s = randomCropAugmentation(s, rng).sample;
@@ -122,6 +123,12 @@ void buildBatch(const SampleSource& source, const BatchJobs& jobs, const Augment
       }
       return view;
     };
+    if (aug.pda && aug.pda_replace) {
+      // The warped view's pose is the rotated one (PdaResult::sample.pose), as in the joint scheme.
+      if (unitDraw(rng) < aug.pda_prob) s = randomPerspectiveAugmentation(s, rng, aug.pda_scale).sample;
+      encodeView(photometric(s, 0), task, aug.depth_range, builder, k++, out);
+      continue;
+    }
     PdaResult warped;
     if (aug.pda) warped = randomPerspectiveAugmentation(s, rng, aug.pda_scale);
     encodeView(photometric(s, 0), task, aug.depth_range, builder, k++, out);

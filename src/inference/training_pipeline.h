@@ -47,6 +47,9 @@ struct AugmentConfig {
   bool cda = false;
   bool pda = false;            ///< joint: the original and the warped view both enter the batch
   double pda_scale = 0.1;
+  /// Replace scheme instead of joint: one input per frame, the warped view with probability pda_prob.
+  bool pda_replace = false;
+  double pda_prob = 0.5;
   /// Colour-only, per model input (each PDA view on its own), keyed by the job's key and the view;
   /// its own stream, so switching it never changes the geometric draws.
   PhotometricOptions photometric;
@@ -65,7 +68,7 @@ struct Batch {
   int pose_outside_room = 0;   ///< inputs whose pose the CPP encoder found outside (0, C)
 };
 
-/// The inputs one job contributes (1, or 2 with PDA when augmenting).
+/// The inputs one job contributes (1, or 2 with PDA's joint scheme when augmenting).
 int inputsPerJob(const SampleJob& job, const AugmentConfig& aug);
 
 /// Builds one batch on the calling thread (what a worker does). builder must match spec.

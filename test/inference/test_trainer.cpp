@@ -31,6 +31,7 @@
 #include "pose_aware_depth/core/model_input.h"
 #include "pose_aware_depth/core/perspective_augmentation.h"
 #include "pose_aware_depth/core/pose_presets.h"
+#include "pose_aware_depth/core/random_draws.h"
 #include "pose_aware_depth/core/render.h"
 #include "pose_aware_depth/core/scene.h"
 #include "pose_aware_depth/inference/depth_predictor.h"
@@ -399,6 +400,69 @@ TEST_F(TrainerTest, JointPdaBatchHoldsOriginalAndWarpedView) {
   EXPECT_EQ(r.record["options"]["pda"], true);
   EXPECT_EQ(r.record["mode"], "both");
   for (double l : r.step_losses) EXPECT_TRUE(std::isfinite(l));
+}
+
+// The replace scheme: each frame enters once, as its PDA view when the coin (drawn after the flip)
+// falls below pda_prob, else as its flipped original; a run sees the vanilla number of inputs, and
+// the scheme is refused without PDA.
+TEST_F(TrainerTest, ReplacePdaBatchHoldsOneViewPerFrame) {
+  InMemorySamples src(train_);
+  ModelInputSpec spec;
+  spec.width = 32;
+  spec.height = 24;
+  spec.encoding = PoseEncoding::kCpp;
+  training::AugmentConfig aug;
+  aug.pda = true;
+  aug.pda_replace = true;
+  const training::BatchJobs jobs = {{2, 1234, true}, {7, 999, true}, {4, 31, true}};
+  ModelInputBuilder builder(spec), b2(spec);
+  const std::size_t per = builder.floatCount();
+  std::vector<float> expect(per);
+  for (double prob : {1.0, 0.0}) {
+    aug.pda_prob = prob;
+    training::Batch batch;
+    training::buildBatch(src, jobs, aug, TrainTask::kDepth, builder, &batch);
+    ASSERT_EQ(batch.count, 3);
+    for (int j = 0; j < 3; ++j) {
+      std::mt19937_64 rng(jobs[j].rng_key);
+      RgbdSample view = randomFlip(train_[jobs[j].index], rng, 0.5);
+      const double coin = unitDraw(rng);
+      ASSERT_TRUE(coin < 1.0 && coin >= 0.0);
+      const bool warp = coin < prob;
+      EXPECT_EQ(warp, prob == 1.0);
+      if (warp) view = applyPerspectiveAugmentation(view, samplePdaAngles(rng, aug.pda_scale)).sample;
+      b2.build(view.rgb, view.intrinsics, &view.pose, expect.data());
+      EXPECT_TRUE(std::equal(expect.begin(), expect.end(), batch.input.begin() + j * per))
+          << "prob " << prob << " job " << j;
+    }
+  }
+  // With prob 1 every input is a warped view: it differs from the flipped original's input.
+  {
+    aug.pda_prob = 1.0;
+    training::Batch warped, plain;
+    training::buildBatch(src, jobs, aug, TrainTask::kDepth, builder, &warped);
+    aug.pda = false;
+    training::buildBatch(src, jobs, aug, TrainTask::kDepth, builder, &plain);
+    EXPECT_FALSE(std::equal(plain.input.begin(), plain.input.end(), warped.input.begin()));
+  }
+
+  TrainOptions o = tinyOptions(TrainMode::kBoth, "both_replace.pt");
+  o.pda_replace = true;
+  o.pda_prob = 0.5;
+  const TrainReport r = Trainer(o, memoryData()).run();
+  EXPECT_EQ(r.inputs_seen, 2 * kTrainFrames);
+  EXPECT_EQ(r.record["options"]["pda_prob"], 0.5);
+  EXPECT_EQ(r.record["options"]["pda_scheme"].get<std::string>().rfind("replace", 0), 0u);
+  for (double l : r.step_losses) EXPECT_TRUE(std::isfinite(l));
+
+  TrainOptions no_pda = tinyOptions(TrainMode::kCpp, "cpp_replace.pt");
+  no_pda.pda_replace = true;
+  try {
+    Trainer t(no_pda, memoryData());
+    FAIL() << "the replace scheme without PDA was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("--pda-scheme replace"), std::string::npos) << e.what();
+  }
 }
 
 // Photometric augmentation is colour-only: with it on, depth targets, masks and the CPP channel of

@@ -192,6 +192,12 @@ struct TrainOptions {
   /// the running statistics would drift to them (README, fine-tuning). No effect on GroupNorm models.
   bool freeze_bn = false;
   double pda_scale = 0.1;      ///< PDA half range s, rad (angles uniform in [-s, s])
+  /// PDA's batch scheme. Joint (the paper's): each frame enters as its original and its warped view,
+  /// so a batch of B frames holds 2B inputs and B distinct frames. Replace: each frame enters once,
+  /// as its warped view with probability pda_prob, else as itself: B inputs, B distinct frames, at the
+  /// cost of the vanilla scheme per step.
+  bool pda_replace = false;
+  double pda_prob = 0.5;       ///< replace scheme: probability that a frame is replaced by its warped view
   bool pose_pda = false;       ///< pose task: use PDA (joint) as well; depth: decided by the mode
   std::int64_t max_steps = 0;  ///< stop after this many optimiser steps in all (0: no limit)
   std::int64_t val_every = 0;  ///< validate every N steps (0: at the end of every epoch)

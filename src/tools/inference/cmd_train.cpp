@@ -35,8 +35,10 @@ int runTrain(const std::vector<std::string>& args) {
               "linear");
   train_cli::addCommonFlags(p);
   p.epilog(
-      "PDA (modes pda, both) uses the paper's joint scheme: each frame of a batch enters it as the\n"
-      "flipped original and as its warped view, so a batch of B frames holds 2B inputs.\n"
+      "PDA (modes pda, both) uses the paper's joint scheme by default: each frame of a batch enters it as\n"
+      "the flipped original and as its warped view, so a batch of B frames holds 2B inputs. With\n"
+      "--pda-scheme replace each frame enters once (warped with probability --pda-prob): B inputs of B\n"
+      "distinct frames per step, as cheap as vanilla (the robot models' scheme, docs/TRAINING.md).\n"
       "Depth outside the model's range cannot be predicted (it is left out of the loss). Models made with\n"
       "--arch train [1, 10] m, linear (the paper's); the robot models (scripts/train_robot_models.sh) train\n"
       "--depth-range 0.25,10 --depth-normalisation log (docs/TRAINING.md).\n"

@@ -55,6 +55,11 @@ inline void addCommonFlags(cli::ArgParser& p) {
               true)
       .flag("resume", "continue from MODEL.pt.ckpt (same flags and data; --epochs / --max-steps may grow)")
       .option("pda-scale", "RAD", "PDA rotation half range s: angles uniform in [-s, s] rad", "0.1")
+      .option("pda-scheme", "joint|replace",
+              "PDA's batch scheme: joint (the paper's): each frame as original + warped view (2 inputs per "
+              "frame); replace: each frame once, warped with probability --pda-prob (the vanilla cost per step)",
+              "joint")
+      .option("pda-prob", "P", "replace scheme: probability that a frame is replaced by its warped view", "0.5")
       .option("flip-prob", "P", "probability of the random horizontal flip", "0.5")
       .flag("freeze-bn", "keep BatchNorm layers in eval mode (the parent's running statistics, never updated; "
                          "their affine weights still train): for fine-tuning with --init on small batches "
@@ -117,6 +122,12 @@ inline TrainOptions commonOptions(const cli::ArgParser& p) {
   o.resume = p.on("resume");
   o.pda_scale = p.num("pda-scale");
   if (o.pda_scale < 0 || o.pda_scale > 0.7853981633974483) throw cli::UsageError("--pda-scale must be in [0, pi/4]");
+  const std::string scheme = p.str("pda-scheme");
+  if (scheme != "joint" && scheme != "replace") throw cli::UsageError("--pda-scheme must be joint or replace");
+  o.pda_replace = scheme == "replace";
+  o.pda_prob = p.num("pda-prob");
+  if (!(o.pda_prob >= 0 && o.pda_prob <= 1)) throw cli::UsageError("--pda-prob must be in [0, 1]");
+  if (p.isSet("pda-prob") && !o.pda_replace) throw cli::UsageError("--pda-prob is for --pda-scheme replace");
   o.freeze_bn = p.on("freeze-bn");
   o.flip_probability = p.num("flip-prob");
   if (o.flip_probability < 0 || o.flip_probability > 1) throw cli::UsageError("--flip-prob must be in [0, 1]");
