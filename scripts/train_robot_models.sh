@@ -13,12 +13,14 @@
 #     from 1e-3 over STAGE1_HORIZON steps after a 300-step warm-up, stopped after STAGE1_STEPS;
 #   stage 2 (MODEL.pt): from stage 1's weights on Natural + Uniform train (scripts/merge_datasets.py;
 #     selected by Natural + Uniform val), cosine decay from STAGE2_LR to STAGE2_LR x
-#     STAGE2_LR_MIN_FACTOR over STAGE2_STEPS after a STAGE2_WARMUP-step warm-up.
+#     STAGE2_LR_MIN_FACTOR over STAGE2_STEPS after a STAGE2_WARMUP-step warm-up, 16 frames per step;
+#     the PDA models with PDA_SCHEME (replace: each frame once, warped with probability 0.5, so they see
+#     as many distinct frames as the RGB-only model; joint: 8 frames as original + warped view).
 # Robot cameras take any pose, so the robot models see Uniform poses in training (the paper
 # reproduction, scripts/reproduce_paper.sh, trains on Natural only, as the paper). Both stages: depth
 # [0.25, 10] m, log normalisation; photometric augmentation (all operations); Adam betas (0.5, 0.999);
-# batch 8 frames (16 inputs with PDA; the RGB-only model takes 16 frames, so every model sees 16
-# inputs per step); one LibTorch thread per training.
+# 16 inputs per step (stage 1: CPP + PDA 8 frames in PDA's joint scheme, RGB-only 16 frames; stage 2
+# and the quality model: 16 frames, PDA_SCHEME); one LibTorch thread per training.
 #
 # Usage: scripts/train_robot_models.sh [--work DIR] [--jobs N] [--results FILE] [--collect-only] [--dry-run]
 #   --work DIR      work folder (default build_robot/, outside git; datasets, models, logs, evals)
@@ -27,8 +29,8 @@
 #   --collect-only  only rewrite the markdown from what the work folder holds
 #   --dry-run       print the plan and the commands, run nothing
 # Environment: PADEPTH (default devel/lib/pose_aware_depth/padepth), NICE (default 19), and the sizes
-# below (STEPS_DEFAULT, STEPS_VANILLA, STEPS_QUALITY, STEPS_POSE, QUALITY_W, QUALITY_H, ARCH, N_NATURAL,
-# N_UNIFORM, VAL_EVERY, SYNTH_FLAGS): a work folder records them (config.txt) and refuses other ones.
+# below (STAGE1_*, STAGE2_*, STEPS_QUALITY, STEPS_POSE, QUALITY_W, QUALITY_H, ARCH, N_NATURAL,
+# N_UNIFORM, VAL_EVERY, SYNTH_FLAGS, PDA_SCHEME): a work folder records them (config.txt) and refuses other ones.
 #
 # Resumption: run the same command again. Datasets are kept, a training without MODEL.pt.done resumes
 # from MODEL.pt.ckpt (written after every epoch and on SIGINT / SIGTERM), evaluations whose JSON exists
@@ -74,6 +76,10 @@ STAGE1_HORIZON="${STAGE1_HORIZON:-8000}"
 STAGE1_STEPS="${STAGE1_STEPS:-2500}"
 STAGE2_STEPS="${STAGE2_STEPS:-3000}"
 STAGE2_LR="${STAGE2_LR:-5e-4}"; STAGE2_WARMUP="${STAGE2_WARMUP:-100}"; STAGE2_LR_MIN_FACTOR="${STAGE2_LR_MIN_FACTOR:-0.02}"
+# PDA's batch scheme in stage 2 and for the quality model (padepth train --pda-scheme): the joint
+# scheme's 8 distinct frames per step held the pose-aware model below its RGB-only twin
+# (docs/TRAINING.md, "PDA's batch scheme").
+PDA_SCHEME="${PDA_SCHEME:-replace}"
 STEPS_QUALITY="${STEPS_QUALITY:-1500}"    # ~2.6x the pixels per step, from default_cpp_pda's weights
 STEPS_POSE="${STEPS_POSE:-4000}"
 QUALITY_W="${QUALITY_W:-256}"; QUALITY_H="${QUALITY_H:-192}"
@@ -94,7 +100,7 @@ config_text() {
   local v
   for v in STAGE1_HORIZON STAGE1_STEPS STAGE2_STEPS STAGE2_LR STAGE2_WARMUP STAGE2_LR_MIN_FACTOR STEPS_QUALITY \
            STEPS_POSE QUALITY_W QUALITY_H ARCH N_NATURAL N_UNIFORM N_TEST VAL_EVERY SYNTH_FLAGS WARMUP LR \
-           LR_MIN_FACTOR SEED; do
+           LR_MIN_FACTOR SEED PDA_SCHEME; do
     printf '%s=%s\n' "$v" "${!v}"
   done
 }
@@ -177,20 +183,29 @@ train_run() {
   [ "$DRY" = 1 ] || touch "$out.done"
 }
 
-train_depth() {  # name mode batch: stage 1 from scratch on Natural, stage 2 on Natural + Uniform
-  local name="$1" mode="$2" batch="$3"
+# Stage 2's batch: 16 frames; the PDA models in PDA_SCHEME.
+stage2_batch() {  # mode
+  if [ "$1" = both ] && [ "$PDA_SCHEME" = replace ]; then echo "--batch 16 --pda-scheme replace --pda-prob 0.5"
+  elif [ "$1" = both ]; then echo "--batch 8"
+  else echo "--batch 16"; fi
+}
+
+train_depth() {  # name mode batch: stage 1 (batch frames) from scratch on Natural, stage 2 on Natural + Uniform
+  local name="$1" mode="$2" batch="$3" b2
+  read -r -a b2 <<< "$(stage2_batch "$mode")"
   train_run "$name.stage1" --data "$DATA_NAT" --train-list splits/train.txt --val-list splits/val.txt \
     --mode "$mode" --arch "$ARCH" --base 16 --poolings 3 --width 160 --height 120 --batch "$batch" \
     --max-steps "$STAGE1_STEPS" --lr-steps "$STAGE1_HORIZON" "${STAGE1_LR[@]}" || return $?
   train_run "$name" --data "$DATA_BOTH" --train-list splits/train.txt --val-list splits/val.txt \
-    --mode "$mode" --init "$MODELS/$name.stage1.pt" --batch "$batch" \
+    --mode "$mode" --init "$MODELS/$name.stage1.pt" "${b2[@]}" \
     --max-steps "$STAGE2_STEPS" --lr-steps "$STAGE2_STEPS" "${STAGE2_LR_FLAGS[@]}"
 }
 
 # The quality model: default_cpp_pda's weights at QUALITY_W x QUALITY_H, fine-tuned on Natural + Uniform
 # with stage 2's schedule. Waits for default_cpp_pda (the jobs run side by side).
 train_quality() {
-  local init="$MODELS/quality_cpp_pda.init.pt"
+  local init="$MODELS/quality_cpp_pda.init.pt" b2
+  read -r -a b2 <<< "$(stage2_batch both)"
   [ -f "$MODELS/quality_cpp_pda.pt.done" ] && return 0
   while [ "$DRY" = 0 ] && [ ! -f "$MODELS/default_cpp_pda.pt.done" ]; do
     [ -f "$RUN/stop" ] && return 130
@@ -201,7 +216,7 @@ train_quality() {
       --width "$QUALITY_W" --height "$QUALITY_H" --out "$init" >> "$(logfile quality_cpp_pda)" 2>&1 || return $?
   fi
   train_run quality_cpp_pda --data "$DATA_BOTH" --train-list splits/train.txt --val-list splits/val.txt \
-    --mode both --init "$init" --batch 8 --max-steps "$STEPS_QUALITY" --lr-steps "$STEPS_QUALITY" \
+    --mode both --init "$init" "${b2[@]}" --max-steps "$STEPS_QUALITY" --lr-steps "$STEPS_QUALITY" \
     "${STAGE2_LR_FLAGS[@]}"
 }
 
@@ -267,6 +282,7 @@ JOBS_LIST=("depth default_cpp_pda both 8"
            "depth default_vanilla vanilla 16"
            "pose pose_regressor"
            "quality")
+case "$PDA_SCHEME" in joint|replace) ;; *) echo "train_robot_models: PDA_SCHEME must be joint or replace" >&2; exit 2 ;; esac
 if [ "$DRY" = 1 ]; then
   for j in "${JOBS_LIST[@]}"; do
     echo "  $j"

@@ -36,11 +36,13 @@ Eigen::Vector3d freePosition(const pad::Scene& s, double height, std::uint64_t s
 
 }  // namespace
 
-// Measured (6 views, 160x120, rooms of seed 18, camera 1.3 m up, pitch 90 and 80 deg, roll 3 deg):
-// per-view median relative range error 0.18-0.53, pooled median 0.31 (p90 0.58), pooled median absolute
-// error 0.88 m (p90 2.7 m); every bin with a ground-truth return has a predicted one. The scan keeps the
-// nearest point per bearing, so it inherits the depth's underestimates, and the model cannot predict
-// below 1 m. Bounds: pooled median relative error < 0.45, returns in >= 90 % of the truth's bins.
+// Measured with the robot-recipe default_cpp_pda.pt (6 views, 160x120, rooms of seed 18, camera 1.3 m
+// up, pitch 90 and 80 deg, roll 3 deg): per-view median relative range error 0.23-0.48, pooled median
+// 0.39 (p90 0.56), pooled median absolute error 0.83 m (p90 2.5 m); every bin with a ground-truth
+// return has a predicted one. (The 1-10 m demonstrator it replaced: pooled median 0.31, p90 0.58; the
+// robot model is weaker near level pitch, models/README.md.) The scan keeps the nearest point per
+// bearing, so it inherits the depth's underestimates. Bounds: pooled median relative error < 0.45,
+// returns in >= 90 % of the truth's bins.
 TEST(ObstacleScanModel, ShippedModelScanErrorIsReported) {
   const std::string model = std::string(PADEPTH_SOURCE_DIR) + "/models/default_cpp_pda.pt";
   pad::DepthPredictor predictor(model);

@@ -100,15 +100,16 @@ Scored run(bool flip, double min_confidence, const std::vector<DepthConfidenceOp
   return s;
 }
 
-// Measured on 12 frames (160x120, 228598 pixels with ground truth in [1, 10] m, 53 % of them off by
-// more than 25 %), AUROC against |rel. error| <= 25 %, each factor on the same pixels: floor + range
-// alone (the confidence before the front and edge factors) 0.500; with front (scale 0.6) 0.664;
-// with edge (scale 0.3, 3 x 3) 0.557 (5 x 5: 0.561, 7 x 7: 0.566); the plain confidence (the
-// defaults: floor, front, edge, range) 0.670 (front scales 0.3 and 1.2: 0.669 and 0.669; edge
-// scales 0.1 and 1.0: 0.666 and 0.668); with the flip 0.682 (0.576 before the front and edge
-// factors). Bounds: plain 0.63, the plain one above floor + range alone by 0.1, the flip 0.60.
-// min_confidence 0.5 with the flip: measured to keep 45.6 % of the pixels (104288 of 228598); every
-// blanked one is NaN, none is 0.
+// Measured on 12 frames (160x120, 228598 pixels with ground truth in [1, 10] m), AUROC against
+// |rel. error| <= 25 %, each factor on the same pixels. The robot-recipe default_cpp_pda.pt (44 % of
+// the pixels off by more than 25 %): floor + range alone (the confidence before the front and edge
+// factors) 0.500; with front 0.643; with edge 0.556; the plain confidence (the defaults: floor, front,
+// edge, range) 0.650; with the flip 0.636. The factor scales were chosen on the 1-10 m demonstrator it
+// replaced (53 % off): floor + range 0.500; front (scale 0.6) 0.664; edge (scale 0.3, 3 x 3) 0.557
+// (5 x 5: 0.561, 7 x 7: 0.566); plain 0.670 (front scales 0.3 and 1.2: 0.669 and 0.669; edge scales
+// 0.1 and 1.0: 0.666 and 0.668); flip 0.682. Bounds: plain 0.63, the plain one above floor + range
+// alone by 0.1, the flip 0.60. min_confidence 0.5 with the flip: measured to keep 33.8 % of the pixels
+// (77278 of 228598; the demonstrator: 45.6 %); every blanked one is NaN, none is 0.
 TEST(Confidence, RanksPixelsByErrorAndMinConfidenceBlanksToNaN) {
   DepthConfidenceOptions old_factors, front_only, edge_only;
   old_factors.front_scale = 0.0;

@@ -1,7 +1,8 @@
 // The shipped models through the nodelet's per-frame pipeline (padepth bag-eval on FramePipeline):
 // depth near ground truth for the default model, on the 3 s hand-held sequence of the bag tests.
-// Bounds from measured values (models/default_*.pt as trained by scripts/make_default_models.sh);
-// retraining the models means re-measuring these.
+// Bounds from measured values (models/default_*.pt as trained by scripts/train_robot_models.sh);
+// retraining the models means re-measuring these. The pose-aware model's advantage over the RGB-only
+// one is asserted on Uniform poses (test/inference/test_shipped_depth_models.cpp), not here.
 #include <cstdio>
 #include <fstream>
 #include <string>
@@ -40,16 +41,17 @@ TEST(DefaultModels, DepthNearGroundTruthThroughThePipeline) {
   std::printf("[ default models ] imu pose: CPP + PDA AbsRel %.3f, delta3 %.3f, RMSE %.3f m; RGB-only AbsRel %.3f\n",
               cpp["pooled"]["abs_rel"].get<double>(), cpp["pooled"]["delta3"].get<double>(),
               cpp["pooled"]["rmse"].get<double>(), vanilla["pooled"]["abs_rel"].get<double>());
-  // Measured: CPP + PDA AbsRel 0.468, delta3 0.847; RGB-only AbsRel 0.702 (3 s hand-held sequence,
-  // 160x120, pose from the simulated IMU). Bounds leave room for thread-count rounding only.
-  EXPECT_LT(cpp["pooled"]["abs_rel"].get<double>(), 0.55) << cpp.dump();
-  EXPECT_GT(cpp["pooled"]["delta3"].get<double>(), 0.80) << cpp.dump();
-  EXPECT_LT(cpp["pooled"]["rmse"].get<double>(), 1.1) << cpp.dump();
-  // On poses unlike its training set the pose-aware model beats the RGB-only one (the paper's claim,
-  // on this fixture: 0.468 vs 0.702).
-  EXPECT_LT(cpp["pooled"]["abs_rel"].get<double>() + 0.1, vanilla["pooled"]["abs_rel"].get<double>());
+  // Measured (3 s hand-held sequence, 160x120, pose from the simulated IMU): CPP + PDA AbsRel 0.249,
+  // delta3 0.973, RMSE 0.617 m; RGB-only AbsRel 0.217. (The 1-10 m demonstrators they replaced: 0.468,
+  // 0.847, 1.0 m; RGB-only 0.702: those were trained on Natural poses only, this sequence's are not
+  // unlike the robot models' training poses, and on it the RGB-only twin is the better one.) Bounds:
+  // measured + 0.05 (AbsRel), - 0.03 (delta3), + 0.1 m (RMSE).
+  EXPECT_LT(cpp["pooled"]["abs_rel"].get<double>(), 0.30) << cpp.dump();
+  EXPECT_GT(cpp["pooled"]["delta3"].get<double>(), 0.94) << cpp.dump();
+  EXPECT_LT(cpp["pooled"]["rmse"].get<double>(), 0.72) << cpp.dump();
+  EXPECT_LT(vanilla["pooled"]["abs_rel"].get<double>(), 0.27) << vanilla.dump();
 
-  // The tf pose gives nearly the same depth (IMU prior error about 1 deg): measured AbsRel 0.459.
+  // The tf pose gives nearly the same depth (IMU prior error about 1 deg): measured AbsRel 0.259.
   const json t = runBagEval(s.bag, " --model " + models_dir + "default_cpp_pda.pt", "tf",
                             bagtest::scratchDir() + "/default_models_tf");
   std::printf("[ default models ] tf pose: CPP + PDA AbsRel %.3f\n",

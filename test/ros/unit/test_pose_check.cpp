@@ -190,14 +190,16 @@ TEST(PoseCheckPipeline, StandInRightAndWrongPriors) {
   std::cout << "pitch +10 deg: " << r.text << "\n";
 }
 
-// The shipped demonstrator model (AbsRel ~0.47 on the bag fixture) on the rendered walk: its floor is
-// far from the true plane, so the check cannot vouch for a prior with it (why pose_check is off by
-// default). Measured, right prior (75 deg, 1.40 m), with the floor estimator as the per-frame fit:
-// 19 of 30 frames refused (their predicted floor is no plane: ~300 of 4800 points face up, too few
-// within +-5 cm of one height); the 11 it takes are far off, so the window warned on 19 frames and
-// ended not ready (2 observed frames in the last 1.5 s). The earlier plane fitter, with a band of
-// 5 cm + 5 % of the depth, took that floor for one ~23 deg off at 2.1 m. Only that the check ran on
-// every frame is asserted; the figures are recorded.
+// The shipped model on the rendered walk, right prior (75 deg, 1.40 m), with the floor estimator as the
+// per-frame fit. The robot-recipe default_cpp_pda.pt (AbsRel ~0.25 on the bag fixture): 8 of 30 frames
+// refused, 16 observed in the last 1.5 s window, pitch offset -0.02 deg, but the image puts the floor
+// at 1.31 m: 0.09 m low, just inside the 0.10 m height threshold (5 frames warned on the way), so a small real height error would
+// warn and a larger one could hide; the check cannot vouch for a prior with it (why pose_check stays
+// off by default). The 1-10 m demonstrator it replaced (AbsRel ~0.47): 19 of 30 refused (its predicted
+// floor is no plane: ~300 of 4800 points face up, too few within +-5 cm of one height), the 11 it took
+// far off, the window ended not ready. The earlier plane fitter, with a band of 5 cm + 5 % of the
+// depth, took that floor for one ~23 deg off at 2.1 m. Only that the check ran on every frame is
+// asserted; the figures are recorded.
 TEST(PoseCheckPipeline, ShippedModelFloorIsTooCoarse) {
   const ModelRun right = runWith(std::string(PADEPTH_SOURCE_DIR) + "/models/default_cpp_pda.pt", sequence().truth);
   EXPECT_GE(right.final_report.frames, 10);  // the window holds the last 1.5 s of frames
@@ -205,9 +207,11 @@ TEST(PoseCheckPipeline, ShippedModelFloorIsTooCoarse) {
   RecordProperty("frames_observed", std::to_string(right.final_report.frames_observed));
   RecordProperty("pitch_offset_deg", std::to_string(right.final_report.pitch_offset_deg));
   RecordProperty("image_height_m", std::to_string(right.final_report.image_height_m));
+  RecordProperty("warn_frames", std::to_string(right.warn_frames));
   std::cout << "shipped model, right prior: " << right.refused << " frames refused, " << right.final_report.frames_observed
             << " observed in the last window, pitch offset " << right.final_report.pitch_offset_deg
-            << " deg, image height " << right.final_report.image_height_m << " m\n";
+            << " deg, image height " << right.final_report.image_height_m << " m, " << right.warn_frames
+            << " frames warned\n";
 }
 
 }  // namespace

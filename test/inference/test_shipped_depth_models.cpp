@@ -1,0 +1,70 @@
+// The shipped depth pair (models/default_cpp_pda.pt, models/default_vanilla.pt) on Uniform poses, the
+// pose distribution a robot's camera meets: the pose-aware model must beat its RGB-only twin there.
+//
+// Fixture: `padepth synth --preset uniform --count 600 --seed 24` at 160x120 (fx 150), the robot test
+// set's poses and rooms at the models' input size; every frame scored over 1-10 m (the issue's
+// comparison range) with `padepth eval`. Bounds from measured values (the robot-recipe models of
+// scripts/train_robot_models.sh); retraining the models means re-measuring them.
+#include <cstdint>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "eval_test_support.h"
+#include "pose_aware_depth/core/dataset_io.h"
+
+namespace pose_aware_depth {
+namespace {
+
+using eval_test::quote;
+using eval_test::readJson;
+using eval_test::runPadepth;
+using eval_test::scratch;
+using nlohmann::json;
+
+const std::string kModels = std::string(PADEPTH_SOURCE_DIR) + "/models/";
+
+// Measured (600 frames, 20 rooms, 1-10 m, pooled): CPP + PDA AbsRel 0.254, delta1 0.522; RGB-only
+// 0.289, 0.438 (12 % lower AbsRel for the pose-aware model; the 320x240 robot test set: 0.256 / 0.290).
+// The shipped pair trains on Uniform poses too, so the RGB-only model has seen such views and the gap
+// is the robot recipe's, not the paper's Natural-only one (models/README.md). Bounds: the pose-aware
+// model at least 6 % below, each model within measured + 0.03.
+TEST(ShippedDepthModels, PoseAwareBeatsRgbOnlyOnUniformPoses) {
+  const std::string data = scratch("shipped_uniform");
+  const eval_test::CommandResult r = runPadepth("synth --preset uniform --count 600 --seed 24 --width 160 "
+                                                "--height 120 --fx 150 --threads 1 --quiet --out " + quote(data));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::vector<std::int64_t> ids;
+  const DatasetReader reader(data);
+  for (const FrameRecord& rec : reader.records()) ids.push_back(rec.id);
+  ASSERT_EQ(ids.size(), 600u);
+  const std::string list = scratch("shipped_uniform_all.txt");
+  writeFrameList(list, ids);
+  auto score = [&](const std::string& model) {
+    const std::string out = scratch(model + "_uniform.json");
+    const eval_test::CommandResult e = runPadepth("eval --model " + quote(kModels + model + ".pt") + " --data " +
+                                                  quote(data) + " --list " + quote(list) +
+                                                  " --depth-range 1,10 --threads 1 --quiet --json " + quote(out));
+    EXPECT_EQ(e.exit_code, 0) << e.output;
+    return readJson(out)["metrics"];
+  };
+  const json cpp = score("default_cpp_pda");
+  const json vanilla = score("default_vanilla");
+  const double a_cpp = cpp["pooled"]["abs_rel"].get<double>(), a_van = vanilla["pooled"]["abs_rel"].get<double>();
+  std::printf("[ shipped pair ] Uniform 1-10 m: CPP + PDA AbsRel %.3f delta1 %.3f; RGB-only AbsRel %.3f delta1 %.3f\n",
+              a_cpp, cpp["pooled"]["delta1"].get<double>(), a_van, vanilla["pooled"]["delta1"].get<double>());
+  // 567 of the 600 frames have ground truth in 1-10 m (the others look at the floor from below 1 m).
+  EXPECT_EQ(cpp["frames_used"].get<int>(), 567);
+  EXPECT_EQ(vanilla["frames_used"].get<int>(), 567);
+  EXPECT_DOUBLE_EQ(cpp["coverage"].get<double>(), 1.0);
+  EXPECT_LT(a_cpp, 0.284);
+  EXPECT_LT(a_van, 0.319);
+  EXPECT_LT(a_cpp, 0.94 * a_van);
+  EXPECT_GT(cpp["pooled"]["delta1"].get<double>(), vanilla["pooled"]["delta1"].get<double>());
+}
+
+}  // namespace
+}  // namespace pose_aware_depth
