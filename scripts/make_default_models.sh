@@ -1,6 +1,7 @@
 #!/bin/bash
-# Reproduces the shipped default models in models/ from nothing: generates the interiornet training
-# set with the project's own generator, then trains
+# Reproduces the 1-10 m demonstrator models (the shipped models before the robot recipe; git history,
+# commit 7b37199; today's shipped ones come from scripts/train_robot_models.sh) from nothing: generates
+# the interiornet training set with the project's own generator, then trains
 #   models/default_cpp_pda.pt   mode both (CPP + PDA)
 #   models/default_vanilla.pt   mode vanilla (same architecture, RGB only), for A/B comparison
 #   models/pose_regressor.pt    RGB -> pitch, roll, height (for pose_source predicted / CPP_pred)
