@@ -132,6 +132,14 @@ class TrainerTest : public ::testing::Test {
     d.val = std::make_shared<InMemorySamples>(val_);
     return d;
   }
+  /// The fixture models' input: 32x24, RGB + CPP.
+  static ModelInputSpec cppSpec() {
+    ModelInputSpec spec;
+    spec.width = 32;
+    spec.height = 24;
+    spec.encoding = PoseEncoding::kCpp;
+    return spec;
+  }
   static TrainOptions tinyOptions(TrainMode mode, const std::string& out_name) {
     TrainOptions o;
     o.mode = mode;
@@ -351,10 +359,7 @@ TEST_F(TrainerTest, ResumeEqualsUninterrupted) {
 // CPP channel comes from the rotated pose; the batch equals what the core functions give by hand.
 TEST_F(TrainerTest, JointPdaBatchHoldsOriginalAndWarpedView) {
   InMemorySamples src(train_);
-  ModelInputSpec spec;
-  spec.width = 32;
-  spec.height = 24;
-  spec.encoding = PoseEncoding::kCpp;
+  const ModelInputSpec spec = cppSpec();
   training::AugmentConfig aug;
   aug.pda = true;
   aug.pda_scale = 0.1;
@@ -407,10 +412,7 @@ TEST_F(TrainerTest, JointPdaBatchHoldsOriginalAndWarpedView) {
 // the scheme is refused without PDA.
 TEST_F(TrainerTest, ReplacePdaBatchHoldsOneViewPerFrame) {
   InMemorySamples src(train_);
-  ModelInputSpec spec;
-  spec.width = 32;
-  spec.height = 24;
-  spec.encoding = PoseEncoding::kCpp;
+  const ModelInputSpec spec = cppSpec();
   training::AugmentConfig aug;
   aug.pda = true;
   aug.pda_replace = true;
@@ -470,10 +472,7 @@ TEST_F(TrainerTest, ReplacePdaBatchHoldsOneViewPerFrame) {
 // gives the same batch.
 TEST_F(TrainerTest, PhotometricAugmentationChangesOnlyColour) {
   InMemorySamples src(train_);
-  ModelInputSpec spec;
-  spec.width = 32;
-  spec.height = 24;
-  spec.encoding = PoseEncoding::kCpp;
+  const ModelInputSpec spec = cppSpec();
   training::AugmentConfig plain;
   plain.pda = true;
   training::AugmentConfig photo = plain;
@@ -591,10 +590,7 @@ TEST_F(TrainerTest, RobotDepthRangeAndCosineScheduleAreRecorded) {
 // Batch content depends only on the jobs: identical for any worker count and queue depth.
 TEST_F(TrainerTest, PipelineIsIndependentOfWorkers) {
   InMemorySamples src(train_);
-  ModelInputSpec spec;
-  spec.width = 32;
-  spec.height = 24;
-  spec.encoding = PoseEncoding::kCpp;
+  const ModelInputSpec spec = cppSpec();
   training::AugmentConfig aug;
   aug.cda = true;
   std::vector<training::BatchJobs> plan;
