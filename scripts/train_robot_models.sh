@@ -20,11 +20,15 @@
 # reproduction, scripts/reproduce_paper.sh, trains on Natural only, as the paper). Both stages: depth
 # [0.25, 10] m, log normalisation; photometric augmentation (all operations); Adam betas (0.5, 0.999);
 # 16 inputs per step (stage 1: CPP + PDA 8 frames in PDA's joint scheme, RGB-only 16 frames; stage 2
-# and the quality model: 16 frames, PDA_SCHEME); one LibTorch thread per training.
+# and the quality model: 16 frames, PDA_SCHEME); one LibTorch thread per training (--threads).
 #
-# Usage: scripts/train_robot_models.sh [--work DIR] [--jobs N] [--results FILE] [--collect-only] [--dry-run]
+# Usage: scripts/train_robot_models.sh [--work DIR] [--jobs N] [--threads N] [--results FILE]
+#                                      [--collect-only] [--dry-run]
 #   --work DIR      work folder (default build_robot/, outside git; datasets, models, logs, evals)
-#   --jobs N        trainings side by side, one thread each (default 2)
+#   --jobs N        trainings side by side (default 2)
+#   --threads N     LibTorch threads of each training and evaluation (default 1; e.g. --jobs 1
+#                   --threads 2 when one training is left on two cores). Not part of the recipe: a
+#                   training may resume with another count
 #   --results FILE  markdown written as it goes (default docs/ROBOT_TRAINING.md)
 #   --collect-only  only rewrite the markdown from what the work folder holds
 #   --dry-run       print the plan and the commands, run nothing
@@ -50,11 +54,12 @@ PY=/usr/bin/python3
 export PATH="/usr/bin:$PATH"
 export OMP_WAIT_POLICY=PASSIVE   # single-thread trainings side by side, no OpenMP spin-waiting
 
-WORK="$ROOT/build_robot"; JOBS=2; RESULTS="$ROOT/docs/ROBOT_TRAINING.md"; COLLECT_ONLY=0; DRY=0
+WORK="$ROOT/build_robot"; JOBS=2; THREADS=1; RESULTS="$ROOT/docs/ROBOT_TRAINING.md"; COLLECT_ONLY=0; DRY=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --work) WORK="${2:?--work needs a folder}"; shift ;;
     --jobs) JOBS="${2:?--jobs needs a number}"; shift ;;
+    --threads) THREADS="${2:?--threads needs a number}"; shift ;;
     --results) RESULTS="${2:?--results needs a file}"; shift ;;
     --collect-only) COLLECT_ONLY=1 ;;
     --dry-run) DRY=1 ;;
@@ -64,6 +69,7 @@ while [ $# -gt 0 ]; do
   shift
 done
 case "$JOBS" in ''|*[!0-9]*|0) echo "train_robot_models: --jobs must be a positive integer" >&2; exit 2 ;; esac
+case "$THREADS" in ''|*[!0-9]*|0) echo "train_robot_models: --threads must be a positive integer" >&2; exit 2 ;; esac
 
 # ---- configuration ----------------------------------------------------------------------------------
 NICE="${NICE:-19}"
@@ -178,7 +184,7 @@ train_run() {
   [ -f "$out.done" ] && return 0
   [ -f "$out.ckpt" ] && resume=(--resume)
   [ "$DRY" = 0 ] && say "train $name${resume:+, resuming}"
-  run "$PADEPTH" train "$@" --epochs 100000 --val-every "$VAL_EVERY" "${RECIPE[@]}" --threads 1 --workers 1 \
+  run "$PADEPTH" train "$@" --epochs 100000 --val-every "$VAL_EVERY" "${RECIPE[@]}" --threads "$THREADS" --workers 1 \
     --seed "$SEED" --out "$out" "${resume[@]}" >> "$(logfile "$name")" 2>&1 || return $?
   [ "$DRY" = 1 ] || touch "$out.done"
 }
@@ -228,7 +234,7 @@ train_pose() {
   run "$PADEPTH" train-pose --data "$DATA_BOTH" --train-list splits/train.txt --val-list splits/val.txt \
     --base 16 --width 160 --height 120 --epochs 100000 --max-steps "$STEPS_POSE" --lr-steps "$STEPS_POSE" \
     --val-every "$VAL_EVERY" --batch 16 --pda --photometric all --lr-schedule cosine --warmup-steps "$WARMUP" \
-    --lr "$LR" --lr-min-factor "$LR_MIN_FACTOR" --threads 1 --workers 1 --seed "$SEED" --out "$out" \
+    --lr "$LR" --lr-min-factor "$LR_MIN_FACTOR" --threads "$THREADS" --workers 1 --seed "$SEED" --out "$out" \
     "${resume[@]}" >> "$(logfile pose_regressor)" 2>&1 || return $?
   [ "$DRY" = 1 ] || touch "$out.done"
 }
@@ -239,7 +245,7 @@ eval_depth() {  # name testset(natural|uniform) range tag
   js="$EVALS/$name--${ts}_test--$tag.json"
   [ -f "$js" ] && [ "$DRY" = 0 ] && return 0
   run "$PADEPTH" eval --model "$MODELS/$name.pt" --data "$data" --list splits/all.txt --depth-range "$range" \
-    --breakdown pitch --threads 1 --batch 8 --quiet --json "$js.tmp" >> "$(logfile eval)" 2>&1 || return $?
+    --breakdown pitch --threads "$THREADS" --batch 8 --quiet --json "$js.tmp" >> "$(logfile eval)" 2>&1 || return $?
   [ "$DRY" = 1 ] || mv "$js.tmp" "$js"
 }
 
@@ -265,7 +271,7 @@ interim_eval() {  # name
   mkdir -p "$EVALS/interim"
   cp "$m" "$EVALS/interim/.$name.pt"   # the trainer may replace MODEL.pt while we score it
   nice -n "$NICE" "$PADEPTH" eval --model "$EVALS/interim/.$name.pt" --data "$TEST_UNI" --list splits/all.txt \
-    --depth-range 1,10 --breakdown pitch --threads 1 --batch 8 --quiet --json "$js.tmp" >> "$LOGS/eval.log" 2>&1 \
+    --depth-range 1,10 --breakdown pitch --threads "$THREADS" --batch 8 --quiet --json "$js.tmp" >> "$LOGS/eval.log" 2>&1 \
     && mv "$js.tmp" "$js" || say "interim eval of $name failed (see $LOGS/eval.log)"
 }
 
