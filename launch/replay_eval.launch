@@ -30,6 +30,8 @@
   <arg name="start_delay" default="3.0" doc="s (wall) before rosbag play starts, so the nodelet has loaded its model and subscribed"/>
   <arg name="advertise_delay" default="0.5" doc="s (wall) rosbag play waits after advertising, so subscribers connect before the first message"/>
   <arg name="idle_timeout" default="3.0" doc="s (wall) without depth or ground truth after which the report is written"/>
+  <arg name="depth_range_min" default="1.0" doc="m: ground truth scored from here (1-10 m: the paper's range)"/>
+  <arg name="depth_range_max" default="10.0" doc="m: ground truth scored up to here (0.25-1 m: the near range)"/>
   <arg name="exit_when_done" default="true" doc="end the whole launch when the evaluator has written its report"/>
   <arg name="rviz" default="false" doc="also start rviz with config/pose_aware_depth.rviz"/>
 
@@ -61,6 +63,8 @@
       <param name="gravity_frame" value="$(arg gravity_frame)"/>
       <param name="floor_frame" value="$(arg floor_frame)"/>
       <param name="idle_timeout" value="$(arg idle_timeout)"/>
+      <param name="depth_min" value="$(arg depth_range_min)"/>
+      <param name="depth_max" value="$(arg depth_range_max)"/>
       <remap from="depth_gt/image" to="$(arg gt)"/>
     </node>
   </group>

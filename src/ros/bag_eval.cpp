@@ -316,6 +316,8 @@ BagEvalResult evaluateBag(const BagEvalOptions& o) {
   report.tool = "padepth bag-eval";
   report.title = "padepth bag-eval: " + fs::path(o.bag_path).filename().string();
   report.pose_source = poseSourceName(o.pipeline.pose.source);
+  report.depth_min_m = o.depth_min_m;
+  report.depth_max_m = o.depth_max_m;
 
   // ---- models first: the cheapest mistake to report ----
   std::vector<std::unique_ptr<FramePipeline>> pipes;
@@ -332,7 +334,7 @@ BagEvalResult evaluateBag(const BagEvalOptions& o) {
     }
     pipes.emplace_back(new FramePipeline(cfg));
     labels.push_back(modelLabel(path, labels));
-    result.scores.emplace_back(new ModelScore(labels.back(), path));
+    result.scores.emplace_back(new ModelScore(labels.back(), path, o.depth_min_m, o.depth_max_m));
     result.scores.back()->info() = contractInfo(pipes.back()->predictor(), *pipes.back(), o.oracle);
     result.scores.back()->alignment() = alignmentInfo(*pipes.back(), o.oracle);
   }

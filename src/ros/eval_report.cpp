@@ -37,6 +37,13 @@ std::string fmt(double v, int decimals = 4) {
   return buf;
 }
 
+// A range bound as written on the command line: 0.25, 1, 10.
+std::string fmtMetres(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "%g", v);
+  return buf;
+}
+
 void writeFile(const std::string& path, const std::string& text) {
   StagedFile staged(path);  // complete or absent: written under a temporary name, then renamed
   std::ofstream f(staged.path(), std::ios::binary);
@@ -68,11 +75,17 @@ const char* priorSourceName(PriorSource s) {
 
 // ---- ModelScore ------------------------------------------------------------------------------------
 
-ModelScore::ModelScore(std::string label, std::string path) : label_(std::move(label)), path_(std::move(path)) {}
+ModelScore::ModelScore(std::string label, std::string path, double min_m, double max_m)
+    : label_(std::move(label)),
+      path_(std::move(path)),
+      min_m_(min_m),
+      max_m_(max_m),
+      acc_(min_m, max_m),
+      unaligned_acc_(min_m, max_m) {}
 
 DepthMetricsGroup ModelScore::addFrame(double stamp_s, const cv::Mat& depth, const cv::Mat& ground_truth,
                                        const CameraPose& true_pose, const PosePriorInfo* prior) {
-  DepthMetricsAccumulator one;
+  DepthMetricsAccumulator one(min_m_, max_m_);
   one.addFrame(depth, ground_truth, true_pose);  // throws before anything is recorded
   acc_.merge(one);
   const DepthMetricsGroup g = one.result().overall;
@@ -115,7 +128,7 @@ DepthMetricsGroup ModelScore::addFrame(double stamp_s, const cv::Mat& depth, con
 
 void ModelScore::addUnalignedFrame(const cv::Mat& depth, const cv::Mat& ground_truth, const CameraPose& true_pose,
                                    const json& alignment) {
-  DepthMetricsAccumulator one;
+  DepthMetricsAccumulator one(min_m_, max_m_);
   one.addFrame(depth, ground_truth, true_pose);
   unaligned_acc_.merge(one);
   ++unaligned_frames_;
@@ -146,7 +159,7 @@ json evalReportJson(const EvalReport& r) {
   out["pose_source"] = r.pose_source;
   out["true_pose"] = r.true_pose;
   out["binned_by"] = "true pose";
-  out["depth_range_m"] = {1.0, 10.0};
+  out["depth_range_m"] = {r.depth_min_m, r.depth_max_m};
   out["headline"] = "pooled";
   out["complete"] = r.complete;
   out["counts"] = r.counts;
@@ -212,8 +225,8 @@ std::string evalReportMarkdown(const EvalReport& r) {
   }
   o << "- pose given to the models: " << r.pose_source << "\n";
   if (r.true_pose.contains("description")) o << "- true pose (binning): " << r.true_pose["description"].get<std::string>() << "\n";
-  o << "- scored: ground truth finite and within [1, 10] m at its own resolution; depth outside that range "
-       "cannot be predicted by these models and is not scored\n";
+  o << "- scored: ground truth finite and within [" << fmtMetres(r.depth_min_m) << ", " << fmtMetres(r.depth_max_m)
+    << "] m at its own resolution; depth outside that range is not scored\n";
   o << "- models are scored on the same frames (a frame counts only when every model produced depth for it)\n";
   if (!r.complete) o << "- **incomplete**: reading stopped early; the results cover the frames read before that\n";
   o << "\n## Pooled metrics (headline)\n\nOver all scored pixels of all scored frames.\n\n";

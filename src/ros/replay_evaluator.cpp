@@ -65,7 +65,14 @@ ReplayEvaluator::ReplayEvaluator(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(
   pnh_.param("pair_timeout", pair_timeout_s_, 2.0);
   pnh_.param("idle_timeout", idle_timeout_s_, 0.0);
   pnh_.param("publish_period", publish_period_s_, 1.0);
-  score_.reset(new ModelScore(label_, model_path_));
+  pnh_.param("depth_min", depth_min_m_, 1.0);
+  pnh_.param("depth_max", depth_max_m_, 10.0);
+  if (!(std::isfinite(depth_min_m_) && std::isfinite(depth_max_m_) && depth_min_m_ > 0.0 && depth_max_m_ > depth_min_m_)) {
+    throw InputError(pnh_.resolveName("depth_min") + " and " + pnh_.resolveName("depth_max") + " must satisfy 0 < min < max (m); got " +
+                     std::to_string(depth_min_m_) + " and " + std::to_string(depth_max_m_) +
+                     " (replay_eval.launch depth_range_min:=0.25 depth_range_max:=1 scores the near range)");
+  }
+  score_.reset(new ModelScore(label_, model_path_, depth_min_m_, depth_max_m_));
   score_->info() = {{"note", "live replay: the model ran in the nodelet; see its parameters"}};
 
   tf_buffer_.reset(new tf2_ros::Buffer(ros::Duration(30.0)));
@@ -242,6 +249,8 @@ std::int64_t ReplayEvaluator::finish() {
   pairAndScore(true);
   EvalReport r;
   r.tool = "replay_evaluator";
+  r.depth_min_m = depth_min_m_;
+  r.depth_max_m = depth_max_m_;
   r.title = "replay_evaluator: live replay of " + depth_topic_;
   r.source = {{"kind", "live"},
               {"depth_topic", depth_topic_},

@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include <filesystem>
+
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -24,35 +26,43 @@ using eval_test::readJson;
 using eval_test::runPadepth;
 using eval_test::scratch;
 using nlohmann::json;
+namespace fs = std::filesystem;
 
 const std::string kModels = std::string(PADEPTH_SOURCE_DIR) + "/models/";
 
-// Measured (600 frames, 20 rooms, 1-10 m, pooled): CPP + PDA AbsRel 0.254, delta1 0.522; RGB-only
-// 0.289, 0.438 (12 % lower AbsRel for the pose-aware model; the 320x240 robot test set: 0.256 / 0.290).
-// The shipped pair trains on Uniform poses too, so the RGB-only model has seen such views and the gap
-// is the robot recipe's, not the paper's Natural-only one (models/README.md). Bounds: the pose-aware
-// model at least 6 % below, each model within measured + 0.03.
-TEST(ShippedDepthModels, PoseAwareBeatsRgbOnlyOnUniformPoses) {
-  const std::string data = scratch("shipped_uniform");
-  const eval_test::CommandResult r = runPadepth("synth --preset uniform --count 600 --seed 24 --width 160 "
-                                                "--height 120 --fx 150 --threads 1 --quiet --out " + quote(data));
-  ASSERT_EQ(r.exit_code, 0) << r.output;
+// Renders `synth --preset uniform --count N --seed 24` at W x H (the robot Uniform test's rooms and
+// poses) into the scratch folder; returns the folder, and the list of all its frames in *list.
+std::string renderUniform(const std::string& name, int count, int width, int height, double fx, std::string* list) {
+  const std::string data = scratch(name);
+  const eval_test::CommandResult r =
+      runPadepth("synth --preset uniform --count " + std::to_string(count) + " --seed 24 --width " +
+                 std::to_string(width) + " --height " + std::to_string(height) + " --fx " + std::to_string(fx) +
+                 " --threads 1 --quiet --out " + quote(data));
+  EXPECT_EQ(r.exit_code, 0) << r.output;
   std::vector<std::int64_t> ids;
   const DatasetReader reader(data);
   for (const FrameRecord& rec : reader.records()) ids.push_back(rec.id);
-  ASSERT_EQ(ids.size(), 600u);
-  const std::string list = scratch("shipped_uniform_all.txt");
-  writeFrameList(list, ids);
-  auto score = [&](const std::string& model) {
-    const std::string out = scratch(model + "_uniform.json");
-    const eval_test::CommandResult e = runPadepth("eval --model " + quote(kModels + model + ".pt") + " --data " +
-                                                  quote(data) + " --list " + quote(list) +
-                                                  " --depth-range 1,10 --threads 1 --quiet --json " + quote(out));
-    EXPECT_EQ(e.exit_code, 0) << e.output;
-    return readJson(out)["metrics"];
-  };
-  const json cpp = score("default_cpp_pda");
-  const json vanilla = score("default_vanilla");
+  EXPECT_EQ(ids.size(), static_cast<std::size_t>(count));
+  *list = scratch(name + "_all.txt");
+  writeFrameList(*list, ids);
+  return data;
+}
+
+// `padepth eval` of models/MODEL.pt on every frame of the list over 1-10 m: the JSON's "metrics".
+json scoreShipped(const std::string& model, const std::string& data, const std::string& list) {
+  const std::string out = scratch(model + "_" + fs::path(data).filename().string() + ".json");
+  const eval_test::CommandResult e = runPadepth("eval --model " + quote(kModels + model + ".pt") + " --data " +
+                                                quote(data) + " --list " + quote(list) +
+                                                " --depth-range 1,10 --threads 2 --quiet --json " + quote(out));
+  EXPECT_EQ(e.exit_code, 0) << e.output;
+  return readJson(out)["metrics"];
+}
+
+TEST(ShippedDepthModels, PoseAwareBeatsRgbOnlyOnUniformPoses) {
+  std::string list;
+  const std::string data = renderUniform("shipped_uniform", 600, 160, 120, 150, &list);
+  const json cpp = scoreShipped("default_cpp_pda", data, list);
+  const json vanilla = scoreShipped("default_vanilla", data, list);
   const double a_cpp = cpp["pooled"]["abs_rel"].get<double>(), a_van = vanilla["pooled"]["abs_rel"].get<double>();
   std::printf("[ shipped pair ] Uniform 1-10 m: CPP + PDA AbsRel %.3f delta1 %.3f; RGB-only AbsRel %.3f delta1 %.3f\n",
               a_cpp, cpp["pooled"]["delta1"].get<double>(), a_van, vanilla["pooled"]["delta1"].get<double>());

@@ -73,7 +73,7 @@ TEST(ReplayEval, LaunchProducesTheReport) {
   const std::string report = (dir / "report").string();
   const std::string cmd = "PATH=/usr/bin:$PATH timeout 90 roslaunch --skip-log-check pose_aware_depth replay_eval.launch bag:=" +
                           bag + " model:=" + models + "/tiny_cpp.pt report_dir:=" + report +
-                          " start_delay:=2.0 idle_timeout:=2.0 > " + (dir / "roslaunch.log").string() + " 2>&1";
+                          " start_delay:=2.0 idle_timeout:=2.0 depth_range_min:=0.5 depth_range_max:=8 > " + (dir / "roslaunch.log").string() + " 2>&1";
   const int status = std::system(cmd.c_str());
   spinner.stop();
   std::ifstream logf(dir / "roslaunch.log");
@@ -87,6 +87,7 @@ TEST(ReplayEval, LaunchProducesTheReport) {
   const json j = json::parse(f);
   EXPECT_EQ(j["tool"], "replay_evaluator");
   EXPECT_EQ(j["pose_source"], "imu");
+  EXPECT_EQ(j["depth_range_m"], json::array({0.5, 8.0}));  // the launch's scored range reached the node
   ASSERT_EQ(j["models"].size(), 1u);
   EXPECT_EQ(j["models"][0]["label"], "tiny_cpp");
   const int scored = j["counts"]["frames_scored"].get<int>();

@@ -72,6 +72,10 @@ struct BagEvalOptions {
   double stamp_tolerance_s = 0.001;  ///< image / camera_info / ground-truth pairing, s
   double reorder_window_s = 0.5;     ///< s of bag time read past a frame before it is processed
   std::int64_t max_frames = 0;       ///< stop after this many scored frames (0: all)
+  /// Ground truth scored in [depth_min_m, depth_max_m] m, the same range for every model (1-10 m:
+  /// the paper's, comparable with earlier reports; 0.25-1 m: the near range a robot collides in).
+  double depth_min_m = 1.0;
+  double depth_max_m = 10.0;
   /// Per model /bag_eval/<label>/{depth/image, depth/camera_info, pose_prior, cpp_map} at the image
   /// stamps (play it beside the input bag: rosbag play --clock in.bag out.bag). Empty: none.
   std::string write_bag_path;

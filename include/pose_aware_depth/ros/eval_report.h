@@ -22,8 +22,10 @@ namespace pose_aware_depth {
 /// Frames and pixels of one model, with the pose it was given against the true pose.
 class ModelScore {
  public:
-  /// label: short name for tables, topics and the legend (unique within a report); path: model file.
-  ModelScore(std::string label, std::string path);
+  /// label: short name for tables, topics and the legend (unique within a report); path: model file;
+  /// ground truth scored in [min_m, max_m] m (DepthMetricsAccumulator; throws InputError unless
+  /// 0 < min_m < max_m).
+  ModelScore(std::string label, std::string path, double min_m = 1.0, double max_m = 10.0);
 
   const std::string& label() const { return label_; }
   const std::string& path() const { return path_; }
@@ -62,6 +64,7 @@ class ModelScore {
 
  private:
   std::string label_, path_;
+  double min_m_, max_m_;  ///< scored range, m
   nlohmann::json info_ = nlohmann::json::object();
   nlohmann::json counts_ = nlohmann::json::object();
   DepthMetricsAccumulator acc_;
@@ -85,6 +88,8 @@ struct EvalReport {
   std::vector<std::string> warnings;    ///< problems met (partial bag, unmatched stamps, ...)
   bool complete = true;                 ///< false when reading stopped early (corrupt bag, ...)
   double wall_s = 0.0;
+  double depth_min_m = 1.0;             ///< scored ground-truth range, m (the models' ModelScore range)
+  double depth_max_m = 10.0;
   std::vector<const ModelScore*> models;  ///< one entry per model, scored on the same frames
 };
 

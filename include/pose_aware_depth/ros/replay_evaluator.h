@@ -62,6 +62,7 @@ class ReplayEvaluator {
   ros::NodeHandle nh_, pnh_;
   std::string report_dir_, model_path_, label_, gravity_frame_, floor_frame_;
   double tolerance_s_ = 0.001, pair_timeout_s_ = 2.0, idle_timeout_s_ = 0.0, publish_period_s_ = 1.0;
+  double depth_min_m_ = 1.0, depth_max_m_ = 10.0;  ///< scored ground-truth range, m
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
   ros::Subscriber sub_depth_, sub_gt_, sub_prior_;

@@ -11,6 +11,7 @@
 
 #include "bag_flags.h"
 #include "cli.h"
+#include "pose_aware_depth/core/depth_normalisation.h"
 #include "pose_aware_depth/core/error.h"
 #include "pose_aware_depth/inference/depth_predictor.h"
 #include "pose_aware_depth/ros/bag_eval.h"
@@ -68,6 +69,9 @@ int runBagEval(const std::vector<std::string>& raw_args) {
       .option("reorder-window", "S", "bag time read past a frame's stamp before it is processed (late tf / IMU), s",
               "0.5")
       .option("max-frames", "N", "stop after N scored frames (0: all)", "0")
+      .option("depth-range", "MIN,MAX",
+              "score ground truth in [MIN, MAX] m, the same range for every model (default 1,10: the paper's, "
+              "comparable across models of any range; 0.25,1: the near range)", "1,10")
       .option("write-bag", "OUT.bag", "also write, per model, /bag_eval/<label>/depth/image, depth/camera_info, "
                                       "pose_prior and cpp_map at the image stamps (for rviz: rosbag play --clock "
                                       "BAG OUT.bag); with --align median|lsq the depth written is the unaligned "
@@ -84,7 +88,7 @@ int runBagEval(const std::vector<std::string>& raw_args) {
       "the same stamp; a frame is scored only when every model produced depth for it (models side by side on the\n"
       "same frames). Breakdowns bin by the TRUE pose from the bag's tf chain (gravity from --true-gravity-frame,\n"
       "height from --true-floor-frame), whatever pose the models were given.\n"
-      "Scored: ground truth finite and within [1, 10] m; depth outside that range cannot be predicted.\n"
+      "Scored: ground truth finite and within --depth-range (default [1, 10] m).\n"
       "--align median|lsq are oracle alignments from the ground truth, per image: they report structure error\n"
       "only (never reachable on a robot); --align floor uses only the pose prior: a fair deployment figure.\n"
       "Exit status: 0 when at least one frame was scored (a damaged bag gives partial results, flagged in the\n"
@@ -122,6 +126,13 @@ int runBagEval(const std::vector<std::string>& raw_args) {
   o.reorder_window_s = p.num("reorder-window");
   if (o.reorder_window_s < 0) throw cli::UsageError("--reorder-window must be >= 0");
   o.max_frames = p.integer64("max-frames");
+  try {
+    const DepthRange r = parseDepthRangeText(p.str("depth-range"), DepthNormalisation::kLinear, "--depth-range");
+    o.depth_min_m = r.min_m;
+    o.depth_max_m = r.max_m;
+  } catch (const InputError& e) {
+    throw cli::UsageError(e.what());
+  }
   if (o.max_frames < 0) throw cli::UsageError("--max-frames must be >= 0");
   if (p.isSet("write-bag")) o.write_bag_path = p.str("write-bag");
   o.write_bag_inputs = p.on("write-bag-inputs");
@@ -176,8 +187,8 @@ int runBagEval(const std::vector<std::string>& raw_args) {
               r.report.pose_source.c_str(), r.report.wall_s,
               r.report.wall_s > 0 ? r.frames_processed / r.report.wall_s : 0.0, incomplete.c_str());
   std::printf("%s", evalSummaryTable(r.report).c_str());
-  std::printf("pooled metrics (headline) over the same frames for every model; depth scored in [1, 10] m; 'used': "
-              "frames with at least one valid ground-truth pixel\n");
+  std::printf("pooled metrics (headline) over the same frames for every model; depth scored in [%g, %g] m; 'used': "
+              "frames with at least one valid ground-truth pixel\n", r.report.depth_min_m, r.report.depth_max_m);
   for (const std::string& w : written) std::printf("wrote %s\n", w.c_str());
   if (!r.written_bag.empty()) std::printf("wrote %s\n", r.written_bag.c_str());
   if (r.frames_scored == 0) {

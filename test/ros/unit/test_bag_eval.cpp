@@ -85,6 +85,24 @@ void copyWithGroundTruth(const std::string& in, const std::string& out,
   }
 }
 
+// The shared bag with its ground truth through the dataset's mm encoding and back (the core's
+// depthToMillimetres / depthFromMillimetres): the ground truth `padepth eval` reads from the dataset.
+// Written once per process.
+const std::string& quantisedBag() {
+  static const std::string path = [] {
+    const std::string out = bagtest::scratchDir() + "/quantised.bag";
+    copyWithGroundTruth(sharedBag().bag, out, [](sensor_msgs::Image* img) {
+      cv::Mat d;
+      std::string why;
+      ASSERT_TRUE(depthGroundTruthFromMsg(*img, &d, &why)) << why;
+      const cv::Mat q = depthFromMillimetres(depthToMillimetres(d));
+      for (int v = 0; v < q.rows; ++v) std::memcpy(img->data.data() + v * img->step, q.ptr(v), q.cols * 4);
+    });
+    return out;
+  }();
+  return path;
+}
+
 // bag-eval with the tf pose and `padepth eval` with frames.csv's true pose see the same images, the
 // same poses and the same network: only the dataset's millimetre depth quantisation (and float
 // rounding through the tf quaternions) separates them. Shown twice: against the bag as written (the
@@ -137,15 +155,7 @@ TEST(BagEval, TfPoseAgreesWithDatasetEval) {
   EXPECT_FALSE(cv::imread(dir + "/breakdown.png").empty());
 
   // The same ground truth as the dataset's (the core's mm encoding and back): only float rounding left.
-  const std::string quantised = bagtest::scratchDir() + "/quantised.bag";
-  copyWithGroundTruth(s.bag, quantised, [](sensor_msgs::Image* img) {
-    cv::Mat d;
-    std::string why;
-    ASSERT_TRUE(depthGroundTruthFromMsg(*img, &d, &why)) << why;
-    const cv::Mat q = depthFromMillimetres(depthToMillimetres(d));
-    for (int v = 0; v < q.rows; ++v) std::memcpy(img->data.data() + v * img->step, q.ptr(v), q.cols * 4);
-  });
-  const json qb = evaluate(options(quantised, {model}, PoseSourceKind::kTf), dir + "_q")["models"][0]["metrics"];
+  const json qb = evaluate(options(quantisedBag(), {model}, PoseSourceKind::kTf), dir + "_q")["models"][0]["metrics"];
   EXPECT_EQ(qb["valid_pixels"], em["valid_pixels"]);
   EXPECT_EQ(qb["covered_pixels"], em["covered_pixels"]);
   double worst_q = 0.0;
@@ -160,6 +170,48 @@ TEST(BagEval, TfPoseAgreesWithDatasetEval) {
   RecordProperty("bag_eval_vs_eval_quantised_worst_relative_difference", std::to_string(worst_q));
   std::printf("bag-eval vs eval: worst relative difference %.3g (raw bag), %.3g (mm-quantised ground truth); "
               "valid pixels %.0f vs %.0f\n", worst_rel, worst_q, nb, ne);
+}
+
+// --depth-range scores another range, the same one as `padepth eval --depth-range` on the same frames
+// (the near range 0.25-1 m here: this bag's camera passes furniture at about 1 m), and the report says
+// which range it scored.
+TEST(BagEval, DepthRangeAgreesWithDatasetEval) {
+  const bagtest::SharedBag& s = sharedBag();
+  const std::string dir = bagtest::scratchDir() + "/near_range";
+  const std::string model = bagtest::testModel("tiny_cpp.pt");
+  const CommandResult be =
+      runCommand(bagEval(quantisedBag(), "--model " + model + " --pose-source tf --depth-range 0.25,1 --report " + dir));
+  ASSERT_EQ(be.exit_code, 0) << be.output;
+  EXPECT_NE(be.output.find("depth scored in [0.25, 1] m"), std::string::npos) << be.output;
+  const CommandResult ev = runCommand(bagtest::padepth() + " eval --quiet --model " + model + " --data " + s.dataset +
+                                      " --list splits/test.txt --depth-range 0.25,1 --json " + dir + "/eval.json");
+  ASSERT_EQ(ev.exit_code, 0) << ev.output;
+  const json b = readJson(dir + "/metrics.json");
+  const json e = readJson(dir + "/eval.json");
+  const json& bm = b["models"][0]["metrics"];
+  const json& em = e["metrics"];
+  EXPECT_EQ(b["depth_range_m"], json::array({0.25, 1.0}));
+  EXPECT_EQ(bm["valid_pixels"], em["valid_pixels"]);
+  EXPECT_EQ(bm["frames_used"], em["frames_used"]);
+  EXPECT_GT(bm["valid_pixels"].get<double>(), 0.0);
+  for (const char* k : kMetrics) {
+    const double x = bm["pooled"][k].get<double>(), y = em["pooled"][k].get<double>();
+    EXPECT_NEAR(x, y, 1e-5 * std::abs(y) + 1e-12) << k;  // identical ground truth: float rounding only
+  }
+  std::ifstream md(dir + "/report.md");
+  const std::string text((std::istreambuf_iterator<char>(md)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("within [0.25, 1] m"), std::string::npos);
+  // The default range's pixels differ: the flag reached the scorer.
+  const json d = evaluate(options(quantisedBag(), {model}, PoseSourceKind::kTf), dir + "_default");
+  EXPECT_EQ(d["depth_range_m"], json::array({1.0, 10.0}));
+  EXPECT_NE(d["models"][0]["metrics"]["valid_pixels"], bm["valid_pixels"]);
+  std::printf("bag-eval near range: %.0f valid pixels of 0.25-1 m (1-10 m: %.0f), AbsRel %.4f (eval %.4f)\n",
+              bm["valid_pixels"].get<double>(), d["models"][0]["metrics"]["valid_pixels"].get<double>(),
+              bm["pooled"]["abs_rel"].get<double>(), em["pooled"]["abs_rel"].get<double>());
+
+  const CommandResult bad = runCommand(bagEval(s.bag, "--model " + model + " --depth-range 1,0.5 --report " + dir + "_bad"));
+  EXPECT_EQ(bad.exit_code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("--depth-range"), std::string::npos) << bad.output;
 }
 
 TEST(BagEval, TwoModelsOnTheImuPoseWithWrittenBag) {
