@@ -15,8 +15,8 @@ import sys
 
 # Stage 1 (Natural only) and stage 2 (Natural + Uniform) of the depth models, then the rest.
 MODELS = ["default_cpp_pda.stage1", "default_vanilla.stage1", "default_cpp_pda", "default_vanilla",
-          "quality_cpp_pda", "pose_regressor"]
-DEPTH_MODELS = ["default_cpp_pda", "default_vanilla", "quality_cpp_pda"]
+          "quality_cpp_pda.stage1", "quality_cpp_pda", "pose_regressor"]
+DEPTH_MODELS = ["default_cpp_pda", "default_vanilla", "quality_cpp_pda.stage1", "quality_cpp_pda"]
 VAL_RE = re.compile(r"validation at step (\d+): loss ([0-9.eE+-]+)(?: \(pitch ([0-9.]+) deg, roll ([0-9.]+) deg, "
                     r"height ([0-9.]+) m\))?")
 STEP_RE = re.compile(r"step (\d+)/(\d+)\s.*\s([0-9.]+) samples/s")
@@ -121,7 +121,8 @@ def main():
                "scene-wise `splits/` train / val; Natural + Uniform = the two merged by `scripts/merge_datasets.py`. "
                "Depth models: stage 1 (`MODEL.stage1`) on Natural train, selected by Natural val; stage 2 (the "
                "shipped `MODEL`) from stage 1's weights on Natural + Uniform train, selected by Natural + Uniform "
-               "val; `quality_cpp_pda` starts from `default_cpp_pda`'s weights at its larger input. The pose "
+               "val; `quality_cpp_pda` starts from `default_cpp_pda`'s weights at its larger input, one cosine "
+               "cycle (`quality_cpp_pda.stage1`), then a second from its weights (`quality_cpp_pda`). The pose "
                "regressor trains on Natural + Uniform train. Test sets (the issue's targets), rendered with "
                "synth's defaults in rooms of other seeds: Natural test = `--preset interiornet --count %s --seed 23`, "
                "Uniform test = `--preset uniform --count %s --seed 24`, every frame.\n"

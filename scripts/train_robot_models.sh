@@ -5,7 +5,9 @@
 #                     (CPP + PDA): the fast model
 #   default_vanilla   the same, RGB only (mode vanilla), the same recipe, for A/B
 #   quality_cpp_pda   default_cpp_pda's weights at a larger input (QUALITY_W x QUALITY_H, make_models.py
-#                     --weights-from), fine-tuned there on Natural + Uniform, mode both
+#                     --weights-from), fine-tuned there on Natural + Uniform, mode both, in two cosine
+#                     cycles: quality_cpp_pda.stage1 (STEPS_QUALITY steps with stage 2's schedule), then
+#                     quality_cpp_pda from its weights (STEPS_QUALITY2 steps from QUALITY2_LR)
 #   pose_regressor    posenet base 16, 160x120, on Natural + Uniform poses (train-pose --pda)
 # Data: padepth synth --realism all (every generator realism option). Recipe of the depth models, in
 # two stages, each the best weights by validation:
@@ -33,7 +35,7 @@
 #   --collect-only  only rewrite the markdown from what the work folder holds
 #   --dry-run       print the plan and the commands, run nothing
 # Environment: PADEPTH (default devel/lib/pose_aware_depth/padepth), NICE (default 19), and the sizes
-# below (STAGE1_*, STAGE2_*, STEPS_QUALITY, STEPS_POSE, QUALITY_W, QUALITY_H, ARCH, N_NATURAL,
+# below (STAGE1_*, STAGE2_*, STEPS_QUALITY, STEPS_QUALITY2, QUALITY2_LR, STEPS_POSE, QUALITY_W, QUALITY_H, ARCH, N_NATURAL,
 # N_UNIFORM, VAL_EVERY, SYNTH_FLAGS, PDA_SCHEME): a work folder records them (config.txt) and refuses other ones.
 #
 # Resumption: run the same command again. Datasets are kept, a training without MODEL.pt.done resumes
@@ -87,6 +89,9 @@ STAGE2_LR="${STAGE2_LR:-5e-4}"; STAGE2_WARMUP="${STAGE2_WARMUP:-100}"; STAGE2_LR
 # (docs/TRAINING.md, "PDA's batch scheme").
 PDA_SCHEME="${PDA_SCHEME:-replace}"
 STEPS_QUALITY="${STEPS_QUALITY:-1500}"    # ~2.6x the pixels per step, from default_cpp_pda's weights
+# The quality model's first cycle ended level with the fast model (Uniform) and below it (Natural) with
+# validation still falling (.195, .178, .164 at steps 500, 1000, 1500): a second cycle from its weights.
+STEPS_QUALITY2="${STEPS_QUALITY2:-2500}"; QUALITY2_LR="${QUALITY2_LR:-2.5e-4}"
 STEPS_POSE="${STEPS_POSE:-4000}"
 QUALITY_W="${QUALITY_W:-256}"; QUALITY_H="${QUALITY_H:-192}"
 # make_models.py architecture of the depth models: unet_lite's forward takes ~30 % less than unet's on
@@ -106,7 +111,7 @@ config_text() {
   local v
   for v in STAGE1_HORIZON STAGE1_STEPS STAGE2_STEPS STAGE2_LR STAGE2_WARMUP STAGE2_LR_MIN_FACTOR STEPS_QUALITY \
            STEPS_POSE QUALITY_W QUALITY_H ARCH N_NATURAL N_UNIFORM N_TEST VAL_EVERY SYNTH_FLAGS WARMUP LR \
-           LR_MIN_FACTOR SEED PDA_SCHEME; do
+           LR_MIN_FACTOR SEED PDA_SCHEME STEPS_QUALITY2 QUALITY2_LR; do
     printf '%s=%s\n' "$v" "${!v}"
   done
 }
@@ -207,8 +212,9 @@ train_depth() {  # name mode batch: stage 1 (batch frames) from scratch on Natur
     --max-steps "$STAGE2_STEPS" --lr-steps "$STAGE2_STEPS" "${STAGE2_LR_FLAGS[@]}"
 }
 
-# The quality model: default_cpp_pda's weights at QUALITY_W x QUALITY_H, fine-tuned on Natural + Uniform
-# with stage 2's schedule. Waits for default_cpp_pda (the jobs run side by side).
+# The quality model: default_cpp_pda's weights at QUALITY_W x QUALITY_H, fine-tuned on Natural +
+# Uniform with stage 2's schedule (quality_cpp_pda.stage1), then a second cosine cycle from those
+# weights (quality_cpp_pda). Waits for default_cpp_pda (the jobs run side by side).
 train_quality() {
   local init="$MODELS/quality_cpp_pda.init.pt" b2
   read -r -a b2 <<< "$(stage2_batch both)"
@@ -217,13 +223,17 @@ train_quality() {
     [ -f "$RUN/stop" ] && return 130
     sleep 30
   done
-  if [ ! -f "$init" ] || [ "$DRY" = 1 ]; then
+  if [ ! -f "$MODELS/quality_cpp_pda.stage1.pt.done" ] && { [ ! -f "$init" ] || [ "$DRY" = 1 ]; }; then
     run "$PY" "$ROOT/scripts/make_models.py" --weights-from "$MODELS/default_cpp_pda.pt" \
-      --width "$QUALITY_W" --height "$QUALITY_H" --out "$init" >> "$(logfile quality_cpp_pda)" 2>&1 || return $?
+      --width "$QUALITY_W" --height "$QUALITY_H" --out "$init" >> "$(logfile quality_cpp_pda.stage1)" 2>&1 || return $?
   fi
-  train_run quality_cpp_pda --data "$DATA_BOTH" --train-list splits/train.txt --val-list splits/val.txt \
+  train_run quality_cpp_pda.stage1 --data "$DATA_BOTH" --train-list splits/train.txt --val-list splits/val.txt \
     --mode both --init "$init" "${b2[@]}" --max-steps "$STEPS_QUALITY" --lr-steps "$STEPS_QUALITY" \
-    "${STAGE2_LR_FLAGS[@]}"
+    "${STAGE2_LR_FLAGS[@]}" || return $?
+  train_run quality_cpp_pda --data "$DATA_BOTH" --train-list splits/train.txt --val-list splits/val.txt \
+    --mode both --init "$MODELS/quality_cpp_pda.stage1.pt" "${b2[@]}" --max-steps "$STEPS_QUALITY2" \
+    --lr-steps "$STEPS_QUALITY2" --warmup-steps "$STAGE2_WARMUP" --lr "$QUALITY2_LR" \
+    --lr-min-factor "$STAGE2_LR_MIN_FACTOR"
 }
 
 train_pose() {
@@ -278,7 +288,7 @@ interim_eval() {  # name
 job() {  # kind name...
   case "$1" in
     depth) shift; train_depth "$@" && final_evals "$1" ;;
-    quality) train_quality && final_evals quality_cpp_pda ;;
+    quality) train_quality && final_evals quality_cpp_pda.stage1 && final_evals quality_cpp_pda ;;
     pose) train_pose ;;
   esac
 }
@@ -320,7 +330,8 @@ while :; do
     fi
   done
   if [ $(( $(date +%s) - last_monitor )) -ge "$MONITOR_S" ] && [ "$STOP" = 0 ]; then
-    for n in default_cpp_pda.stage1 default_vanilla.stage1 default_cpp_pda default_vanilla quality_cpp_pda; do
+    for n in default_cpp_pda.stage1 default_vanilla.stage1 default_cpp_pda default_vanilla quality_cpp_pda.stage1 \
+             quality_cpp_pda; do
       interim_eval "$n"
     done
     collect
