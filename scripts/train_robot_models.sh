@@ -22,7 +22,7 @@
 # reproduction, scripts/reproduce_paper.sh, trains on Natural only, as the paper). Both stages: depth
 # [0.25, 10] m, log normalisation; photometric augmentation (all operations); Adam betas (0.5, 0.999);
 # 16 inputs per step (stage 1: CPP + PDA 8 frames in PDA's joint scheme, RGB-only 16 frames; stage 2
-# and the quality model: 16 frames, PDA_SCHEME); one LibTorch thread per training (--threads).
+# and the quality model: 16 frames, PDA_SCHEME); LibTorch threads per training: --threads (default 1).
 #
 # Usage: scripts/train_robot_models.sh [--work DIR] [--jobs N] [--threads N] [--results FILE]
 #                                      [--collect-only] [--dry-run]

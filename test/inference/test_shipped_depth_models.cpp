@@ -58,6 +58,11 @@ json scoreShipped(const std::string& model, const std::string& data, const std::
   return readJson(out)["metrics"];
 }
 
+// Measured (600 frames, 20 rooms, 1-10 m, pooled): CPP + PDA AbsRel 0.254, delta1 0.522; RGB-only
+// 0.289, 0.438 (12 % lower AbsRel for the pose-aware model; the 320x240 robot test set: 0.256 / 0.290).
+// The shipped pair trains on Uniform poses too, so the RGB-only model has seen such views and the gap
+// is the robot recipe's, not the paper's Natural-only one (models/README.md). Bounds: the pose-aware
+// model at least 6 % below, each model within measured + 0.03.
 TEST(ShippedDepthModels, PoseAwareBeatsRgbOnlyOnUniformPoses) {
   std::string list;
   const std::string data = renderUniform("shipped_uniform", 600, 160, 120, 150, &list);
