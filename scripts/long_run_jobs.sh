@@ -6,15 +6,18 @@
 # The sourcing script sets DRY (1: print commands, run nothing), NICE, RUN and LOGS, and defines
 # say MESSAGE; jobs_trap_stop installs the handler, after which STOP=1 means a stop was requested.
 
-# The log file of a command: LOGS/NAME.log, or stdout in dry runs.
-logfile() { if [ "$DRY" = 1 ]; then echo /dev/stdout; else echo "$LOGS/$1.log"; fi; }
+# The log file of a command: LOGS/NAME.log; /dev/null in dry runs, whose plan goes to fd 3 (the
+# script's own stdout). Reopening /dev/stdout instead would give a second file offset when stdout is
+# a file (`--dry-run > plan.txt`), and the two writers would overwrite each other's lines.
+logfile() { if [ "$DRY" = 1 ]; then echo /dev/null; else echo "$LOGS/$1.log"; fi; }
+if [ "$DRY" = 1 ]; then exec 3>&1; fi
 
 # argv...: printed in dry runs, run niced otherwise; its pid in RUN/ while it runs. The job subshells
 # ignore INT and TERM (so that they outlive a stop and record how their command ended); the command
 # gets the default dispositions back, or a stop during its start-up, before it installs its own
 # handlers, would be lost.
 run() {
-  if [ "$DRY" = 1 ]; then printf '    %s\n' "$(printf '%q ' "$@")"; return 0; fi
+  if [ "$DRY" = 1 ]; then printf '    %s\n' "$(printf '%q ' "$@")" >&3; return 0; fi
   local pid rc=0
   ( trap - INT TERM; exec nice -n "$NICE" "$@" ) &
   pid=$!

@@ -130,7 +130,7 @@ collect() {
 # shellcheck source=scripts/long_run_jobs.sh
 source "$ROOT/scripts/long_run_jobs.sh"
 
-mkdir -p "$WORK"
+# A dry run leaves no work folder behind (a later real run would take it for one begun).
 if [ "$DRY" = 0 ]; then
   mkdir -p "$WORK/data" "$MODELS" "$LOGS" "$EVALS" "$RUN"
   exec 9> "$WORK/.lock"
