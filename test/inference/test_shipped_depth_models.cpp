@@ -1,5 +1,6 @@
-// The shipped depth pair (models/default_cpp_pda.pt, models/default_vanilla.pt) on Uniform poses, the
-// pose distribution a robot's camera meets: the pose-aware model must beat its RGB-only twin there.
+// The shipped depth models (models/default_cpp_pda.pt, default_vanilla.pt, quality_cpp_pda.pt) on
+// Uniform poses, the pose distribution a robot's camera meets: the pose-aware model must beat its
+// RGB-only twin there, and the quality model the fast one.
 //
 // Fixture: `padepth synth --preset uniform --count 600 --seed 24` at 160x120 (fx 150), the robot test
 // set's poses and rooms at the models' input size; every frame scored over 1-10 m (the issue's
@@ -48,12 +49,14 @@ std::string renderUniform(const std::string& name, int count, int width, int hei
   return data;
 }
 
-// `padepth eval` of models/MODEL.pt on every frame of the list over 1-10 m: the JSON's "metrics".
-json scoreShipped(const std::string& model, const std::string& data, const std::string& list) {
-  const std::string out = scratch(model + "_" + fs::path(data).filename().string() + ".json");
+// `padepth eval` of models/MODEL.pt on every frame of the list over RANGE ("MIN,MAX" in m): the
+// JSON's "metrics".
+json scoreShipped(const std::string& model, const std::string& data, const std::string& list,
+                  const std::string& range = "1,10") {
+  const std::string out = scratch(model + "_" + fs::path(data).filename().string() + "_" + range + ".json");
   const eval_test::CommandResult e = runPadepth("eval --model " + quote(kModels + model + ".pt") + " --data " +
-                                                quote(data) + " --list " + quote(list) +
-                                                " --depth-range 1,10 --threads 2 --quiet --json " + quote(out));
+                                                quote(data) + " --list " + quote(list) + " --depth-range " + range +
+                                                " --threads 2 --quiet --json " + quote(out));
   EXPECT_EQ(e.exit_code, 0) << e.output;
   return readJson(out)["metrics"];
 }
@@ -79,6 +82,33 @@ TEST(ShippedDepthModels, PoseAwareBeatsRgbOnlyOnUniformPoses) {
   EXPECT_LT(a_van, 0.319);
   EXPECT_LT(a_cpp, 0.94 * a_van);
   EXPECT_GT(cpp["pooled"]["delta1"].get<double>(), vanilla["pooled"]["delta1"].get<double>());
+}
+
+// The quality model (models/quality_cpp_pda.pt: the fast model's weights at 256x192, fine-tuned there
+// in two cosine cycles) against the fast one on frames rendered at the quality model's input size
+// (fx 240: the robot test's field of view), each model resizing to its own input. Measured (200 frames,
+// 7 rooms, pooled): over the models' range 0.25-10 m quality AbsRel 0.336, fast 0.380 (12 % lower);
+// over 1-10 m 0.244 and 0.261 (6 % lower); 187 frames have depth in 1-10 m. Bounds: the quality model
+// at least 6 % below the fast one over 0.25-10 m and 2 % below over 1-10 m, within measured + 0.03.
+TEST(ShippedDepthModels, QualityModelBeatsTheFastOneAtItsInputSize) {
+  std::string list;
+  const std::string data = renderUniform("shipped_uniform_256", 200, 256, 192, 240, &list);
+  struct Range {
+    const char* range;
+    double measured, max_ratio;
+  };
+  for (const Range& r : {Range{"0.25,10", 0.336, 0.94}, Range{"1,10", 0.244, 0.98}}) {
+    const json quality = scoreShipped("quality_cpp_pda", data, list, r.range);
+    const json fast = scoreShipped("default_cpp_pda", data, list, r.range);
+    const double a_q = quality["pooled"]["abs_rel"].get<double>(), a_f = fast["pooled"]["abs_rel"].get<double>();
+    std::printf("[ shipped pair ] Uniform %s m at 256x192: quality AbsRel %.3f delta1 %.3f; fast AbsRel %.3f delta1 "
+                "%.3f\n",
+                r.range, a_q, quality["pooled"]["delta1"].get<double>(), a_f, fast["pooled"]["delta1"].get<double>());
+    EXPECT_EQ(quality["frames_used"].get<int>(), fast["frames_used"].get<int>()) << r.range;
+    EXPECT_GT(quality["frames_used"].get<int>(), 180) << r.range;
+    EXPECT_LT(a_q, r.max_ratio * a_f) << r.range;
+    EXPECT_LT(a_q, r.measured + 0.03) << r.range;
+  }
 }
 
 }  // namespace
