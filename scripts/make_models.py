@@ -41,6 +41,8 @@ import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
+import model_source_paths  # this folder's (python puts the script's folder on sys.path)
+
 CONTRACT_FILE = "pose_aware_depth_contract.json"
 CONTRACT_FORMAT = "pose_aware_depth.model/1"
 
@@ -204,6 +206,7 @@ def build(args):
     if tuple(y.shape) != expected:
         sys.exit("make_models.py: output shape %s, expected %s" % (tuple(y.shape), expected))
     scripted.save(args.out, _extra_files={CONTRACT_FILE: json.dumps(contract, indent=1)})
+    model_source_paths.rewrite(args.out)  # no paths of this machine in the file
     print("wrote %s: %s, %d parameters, input %dx%dx%d" % (
         args.out, args.arch, contract["parameters"], c, args.height, args.width))
 

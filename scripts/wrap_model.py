@@ -26,6 +26,8 @@ import json
 import math
 import sys
 
+import model_source_paths  # this folder's (python puts the script's folder on sys.path); no torch
+
 CONTRACT_FILE = "pose_aware_depth_contract.json"
 CONTRACT_FORMAT = "pose_aware_depth.model/1"
 KINDS = ["metric_depth", "relative_depth", "relative_inverse_depth"]
@@ -162,6 +164,7 @@ def main():
     contract["wrapped_from"] = a.model
     contract.setdefault("training", None)
     wrapped.save(a.out, _extra_files={CONTRACT_FILE: json.dumps(contract, indent=1)})
+    model_source_paths.rewrite(a.out)  # no paths of this machine in the file
     print("wrote %s: output %s, input 3x%dx%d%s%s" % (
         a.out, a.output, a.height, a.width,
         ", size multiple %d" % a.multiple if a.multiple else "",
