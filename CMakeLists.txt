@@ -134,8 +134,10 @@ if(PADEPTH_WITH_TORCH)
   install(TARGETS pose_aware_depth_inference
     ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
     LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
-  # `padepth train --arch` runs it; an installed trainer looks for it in share/<package>/scripts.
-  install(PROGRAMS scripts/make_models.py DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/scripts)
+  # `padepth train --arch` runs it; an installed trainer looks for it in share/<package>/scripts. It
+  # imports model_source_paths.py from its own folder.
+  install(PROGRAMS scripts/make_models.py scripts/model_source_paths.py
+          DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/scripts)
 endif()
 
 # ---------------------------------------------------------------------------------------------------

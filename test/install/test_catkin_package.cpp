@@ -75,9 +75,10 @@ TEST(CatkinPackage, CatkinLintIsClean) {
   // Each ignored problem, and why it does not apply:
   // - UNINSTALLED_SCRIPT: scripts/ holds the source tree's own tools (setup, build, tests, the paper
   //   reproduction, soak, fuzzing); they drive a checkout, not an installed package. What the
-  //   installed package needs (make_models.py for `padepth train --arch`) is installed explicitly.
-  // - WRONG_BIN_INSTALL_DESTINATION: that one is make_models.py, installed to share/<package>/scripts
-  //   on purpose: it is the trainer's architecture library, run by padepth, not a command for users.
+  //   installed package needs (make_models.py for `padepth train --arch`, and model_source_paths.py,
+  //   which it imports) is installed explicitly.
+  // - WRONG_BIN_INSTALL_DESTINATION: those two, installed to share/<package>/scripts on purpose: the
+  //   trainer's architecture library, run by padepth, not commands for users.
   // Warnings count as errors (--strict), so a new problem fails this test.
   const Result r = run("catkin_lint --strict -W1 --ignore uninstalled_script --ignore wrong_bin_install_destination " +
                        quote(PADEPTH_SOURCE_DIR) + " 2>/dev/null");

@@ -60,12 +60,18 @@ TEST_F(InstallSpace, HoldsWhatRoslaunchAndPadepthNeed) {
         "share/pose_aware_depth/nodelet_plugins.xml", "share/pose_aware_depth/launch/depth.launch",
         "share/pose_aware_depth/launch/replay_eval.launch", "share/pose_aware_depth/config/default.yaml",
         "share/pose_aware_depth/models/default_cpp_pda.pt", "share/pose_aware_depth/models/pose_regressor.pt",
+        "share/pose_aware_depth/models/quality_cpp_pda.pt", "share/pose_aware_depth/models/default_vanilla.pt",
         "share/pose_aware_depth/msg/PosePrior.msg", "include/pose_aware_depth/core/cpp_encoder.h"}) {
     EXPECT_TRUE(fs::is_regular_file(fs::path(prefix_) / rel)) << rel << " is not installed";
   }
   // Where the installed trainer looks for make_models.py (src/inference/trainer.cpp): next to its
   // executable, ../../share/pose_aware_depth/scripts.
-  EXPECT_TRUE(fs::is_regular_file(fs::path(prefix_) / "lib/pose_aware_depth/../../share/pose_aware_depth/scripts/make_models.py"));
+  const fs::path make_models = fs::path(prefix_) / "lib/pose_aware_depth/../../share/pose_aware_depth/scripts/make_models.py";
+  EXPECT_TRUE(fs::is_regular_file(make_models));
+  // Its imports resolve there (it imports model_source_paths.py from its own folder); --help comes
+  // after them.
+  const Result help = runCommand("/usr/bin/python3 " + quote(make_models.string()) + " --help", prefix_ + ".run.log");
+  EXPECT_EQ(help.exit_code, 0) << help.output;
 }
 
 TEST_F(InstallSpace, NodeletPluginLibraryNamedByTheXmlIsInstalled) {
