@@ -5,15 +5,16 @@ torch.jit.script records, for its error messages, the file each scripted functio
 archive's code/*.debug_pkl), as an absolute path; padepth train keeps those records when it saves
 the trained module. A shipped model would so carry the builder's folder layout. This tool rewrites
 those file names: below ROOT (default: this repository) to the path relative to it, torch's own
-modules to their path in the package (torch/nn/...), others to the bare file name; the weights, the code and the contract are copied unchanged.
+modules to their path in the package (torch/nn/...), others to the bare file name. Every other byte
+of the records, and the weights, the code and the contract, are kept.
 
   model_source_paths.py MODEL.pt ...            rewrite in place
   model_source_paths.py --check MODEL.pt ...    exit 1 naming every absolute path found (the
                                                 source records and the contract's strings)
   model_source_paths.py --selftest              check the rewrite on a model scripted here
 
-make_models.py calls rewrite() on every model it writes. Use /usr/bin/python3 (it needs torch for
---selftest only).
+make_models.py and wrap_model.py call rewrite() on every model they write. Use /usr/bin/python3
+for --selftest (it imports torch; the rest does not).
 """
 
 import argparse
