@@ -104,7 +104,10 @@ def rewrite(model, root=ROOT):
                 # re-pickling would lose torch's typed lists, which LibTorch needs to read them back.
                 # A pickle holds no offsets (its memo counts objects), so a string may change length.
                 strings = []
-                _walk_strings(_load_record(data), strings)
+                try:
+                    _walk_strings(_load_record(data), strings)
+                except (pickle.UnpicklingError, EOFError, ValueError, TypeError, struct.error):
+                    strings = []  # a record of another layout: kept as it is (--check reports it)
                 for path in sorted({p for p in strings if _is_abs_file(p)}):
                     old = _pickled_string(path)
                     changed += data.count(old)
