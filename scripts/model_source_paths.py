@@ -67,6 +67,12 @@ def _walk_strings(obj, out):
             _walk_strings(v, out)
 
 
+def _absolute_strings(obj):
+    strings = []
+    _walk_strings(obj, strings)
+    return [s for s in strings if _is_abs_file(s)]
+
+
 def _relative(path, root):
     real = os.path.realpath(path)
     root = os.path.realpath(root)
@@ -83,12 +89,10 @@ def absolute_paths(model):
     found = []
     with zipfile.ZipFile(model) as z:
         for name in z.namelist():
-            strings = []
             if name.endswith(".debug_pkl"):
-                _walk_strings(_load_record(z.read(name)), strings)
+                found += [(name, s) for s in _absolute_strings(_load_record(z.read(name)))]
             elif name.endswith(CONTRACT_SUFFIX):
-                _walk_strings(json.loads(z.read(name).decode("utf-8")), strings)
-            found += [(name, s) for s in strings if _is_abs_file(s)]
+                found += [(name, s) for s in _absolute_strings(json.loads(z.read(name).decode("utf-8")))]
     return found
 
 
@@ -103,12 +107,11 @@ def rewrite(model, root=ROOT):
                 # The string opcodes are replaced in place, everything else is kept byte for byte:
                 # re-pickling would lose torch's typed lists, which LibTorch needs to read them back.
                 # A pickle holds no offsets (its memo counts objects), so a string may change length.
-                strings = []
                 try:
-                    _walk_strings(_load_record(data), strings)
+                    paths = _absolute_strings(_load_record(data))
                 except (pickle.UnpicklingError, EOFError, ValueError, TypeError, struct.error):
-                    strings = []  # a record of another layout: kept as it is (--check reports it)
-                for path in sorted({p for p in strings if _is_abs_file(p)}):
+                    paths = []  # a record of another layout: kept as it is (--check reports it)
+                for path in sorted(set(paths)):
                     old = _pickled_string(path)
                     changed += data.count(old)
                     data = data.replace(old, _pickled_string(_relative(path, root)))
