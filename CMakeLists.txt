@@ -81,7 +81,9 @@ set(PADEPTH_WARNINGS -Wall -Wextra -Wno-unused-parameter)
 # ---------------------------------------------------------------------------------------------------
 # Layer 1: core. ROS-free and Torch-free: Eigen, OpenCV and the standard library only.
 # ---------------------------------------------------------------------------------------------------
-file(GLOB PADEPTH_CORE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/core/*.cpp)
+# One folder per core module (src/core/<module>/, include/pose_aware_depth/core/<module>/; docs/ARCHITECTURE.md):
+# the folders are for people, the layer stays one library.
+file(GLOB_RECURSE PADEPTH_CORE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/core/*.cpp)
 add_library(pose_aware_depth_core ${PADEPTH_CORE_SOURCES})
 target_include_directories(pose_aware_depth_core PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
@@ -200,10 +202,12 @@ set_target_properties(padepth PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL
 # Tests. test/core/ links only the core.
 # ---------------------------------------------------------------------------------------------------
 if(CATKIN_ENABLE_TESTING)
-  file(GLOB PADEPTH_CORE_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/core/*.cpp)
+  file(GLOB_RECURSE PADEPTH_CORE_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/core/*.cpp)
   catkin_add_gtest(test_core ${PADEPTH_CORE_TESTS})
   target_link_libraries(test_core pose_aware_depth_core)
+  target_include_directories(test_core PRIVATE ${PROJECT_SOURCE_DIR}/test/core ${PROJECT_SOURCE_DIR}/test)
   target_compile_definitions(test_core PRIVATE
+    PADEPTH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     PADEPTH_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/test/data"
     PADEPTH_EXE="${CATKIN_DEVEL_PREFIX}/lib/${PROJECT_NAME}/padepth")
   add_dependencies(test_core padepth)
@@ -294,9 +298,10 @@ endif()
 # about 20 files and no Torch translation unit.
 if(PADEPTH_BUILD_FUZZERS)
   set(PADEPTH_FUZZ_READERS)
-  foreach(f printable input_limits staged_file array_io dataset_io rgbd_sample camera_model camera_pose
-      pose_pool_io pose_presets pose_encoding imu_gravity_estimator depth_output depth_normalisation model_input
-      cpp_encoder scene_generator scene_geometry scene_materials)
+  foreach(f base/printable base/input_limits base/staged_file data/array_io data/dataset_io geometry/rgbd_sample
+      geometry/camera_model geometry/camera_pose synth/pose_pool_io synth/pose_presets geometry/pose_encoding
+      geometry/imu_gravity_estimator outputs/depth_output outputs/depth_normalisation geometry/model_input
+      geometry/cpp_encoder synth/scene_generator synth/scene_geometry synth/scene_materials)
     list(APPEND PADEPTH_FUZZ_READERS src/core/${f}.cpp)
   endforeach()
   if(PADEPTH_WITH_TORCH)

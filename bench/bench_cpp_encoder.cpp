@@ -11,7 +11,7 @@
 
 #include <benchmark/benchmark.h>
 
-#include "pose_aware_depth/core/cpp_encoder.h"
+#include "pose_aware_depth/core/geometry/cpp_encoder.h"
 
 namespace pad = pose_aware_depth;
 

@@ -7,10 +7,10 @@
 
 #include <benchmark/benchmark.h>
 
-#include "pose_aware_depth/core/camera_pose.h"
-#include "pose_aware_depth/core/floor_alignment.h"
-#include "pose_aware_depth/core/render.h"
-#include "pose_aware_depth/core/scene.h"
+#include "pose_aware_depth/core/geometry/camera_pose.h"
+#include "pose_aware_depth/core/floor/floor_alignment.h"
+#include "pose_aware_depth/core/synth/render.h"
+#include "pose_aware_depth/core/synth/scene.h"
 
 namespace pad = pose_aware_depth;
 

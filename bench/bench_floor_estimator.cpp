@@ -7,9 +7,9 @@
 
 #include <benchmark/benchmark.h>
 
-#include "pose_aware_depth/core/floor_estimator.h"
-#include "pose_aware_depth/core/render.h"
-#include "pose_aware_depth/core/scene.h"
+#include "pose_aware_depth/core/floor/floor_estimator.h"
+#include "pose_aware_depth/core/synth/render.h"
+#include "pose_aware_depth/core/synth/scene.h"
 
 namespace pad = pose_aware_depth;
 

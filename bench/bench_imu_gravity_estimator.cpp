@@ -8,7 +8,7 @@
 
 #include <benchmark/benchmark.h>
 
-#include "pose_aware_depth/core/imu_gravity_estimator.h"
+#include "pose_aware_depth/core/geometry/imu_gravity_estimator.h"
 
 namespace pad = pose_aware_depth;
 

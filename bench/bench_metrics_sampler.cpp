@@ -4,8 +4,8 @@
 
 #include <benchmark/benchmark.h>
 
-#include "pose_aware_depth/core/depth_metrics.h"
-#include "pose_aware_depth/core/subset_sampler.h"
+#include "pose_aware_depth/core/evaluation/depth_metrics.h"
+#include "pose_aware_depth/core/training/subset_sampler.h"
 
 namespace pad = pose_aware_depth;
 

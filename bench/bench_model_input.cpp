@@ -10,7 +10,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/core/utility.hpp>
 
-#include "pose_aware_depth/core/model_input.h"
+#include "pose_aware_depth/core/geometry/model_input.h"
 
 namespace pad = pose_aware_depth;
 

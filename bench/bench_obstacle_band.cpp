@@ -8,10 +8,10 @@
 
 #include <benchmark/benchmark.h>
 
-#include "pose_aware_depth/core/camera_pose.h"
-#include "pose_aware_depth/core/obstacle_band.h"
-#include "pose_aware_depth/core/render.h"
-#include "pose_aware_depth/core/scene.h"
+#include "pose_aware_depth/core/geometry/camera_pose.h"
+#include "pose_aware_depth/core/outputs/obstacle_band.h"
+#include "pose_aware_depth/core/synth/render.h"
+#include "pose_aware_depth/core/synth/scene.h"
 
 namespace pad = pose_aware_depth;
 

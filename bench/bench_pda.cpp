@@ -15,10 +15,10 @@
 #include <benchmark/benchmark.h>
 #include <opencv2/core.hpp>
 
-#include "pose_aware_depth/core/crop_augmentation.h"
-#include "pose_aware_depth/core/flip_augmentation.h"
-#include "pose_aware_depth/core/perspective_augmentation.h"
-#include "pose_aware_depth/core/random_draws.h"
+#include "pose_aware_depth/core/augment/crop_augmentation.h"
+#include "pose_aware_depth/core/augment/flip_augmentation.h"
+#include "pose_aware_depth/core/augment/perspective_augmentation.h"
+#include "pose_aware_depth/core/base/random_draws.h"
 
 namespace pad = pose_aware_depth;
 

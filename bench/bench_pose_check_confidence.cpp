@@ -10,12 +10,12 @@
 #include <benchmark/benchmark.h>
 #include <opencv2/imgproc.hpp>
 
-#include "pose_aware_depth/core/camera_pose.h"
-#include "pose_aware_depth/core/depth_confidence.h"
-#include "pose_aware_depth/core/model_input.h"
-#include "pose_aware_depth/core/pose_self_check.h"
-#include "pose_aware_depth/core/render.h"
-#include "pose_aware_depth/core/scene.h"
+#include "pose_aware_depth/core/geometry/camera_pose.h"
+#include "pose_aware_depth/core/outputs/depth_confidence.h"
+#include "pose_aware_depth/core/geometry/model_input.h"
+#include "pose_aware_depth/core/floor/pose_self_check.h"
+#include "pose_aware_depth/core/synth/render.h"
+#include "pose_aware_depth/core/synth/scene.h"
 
 namespace pad = pose_aware_depth;
 

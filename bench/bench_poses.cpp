@@ -8,10 +8,10 @@
 
 #include <benchmark/benchmark.h>
 
-#include "pose_aware_depth/core/imu_simulation.h"
-#include "pose_aware_depth/core/pose_presets.h"
-#include "pose_aware_depth/core/scene.h"
-#include "pose_aware_depth/core/trajectory.h"
+#include "pose_aware_depth/core/synth/imu_simulation.h"
+#include "pose_aware_depth/core/synth/pose_presets.h"
+#include "pose_aware_depth/core/synth/scene.h"
+#include "pose_aware_depth/core/synth/trajectory.h"
 
 namespace pad = pose_aware_depth;
 

@@ -12,10 +12,10 @@
 
 #include <benchmark/benchmark.h>
 
-#include "pose_aware_depth/core/dataset_io.h"
-#include "pose_aware_depth/core/pose_presets.h"
-#include "pose_aware_depth/core/render.h"
-#include "pose_aware_depth/core/scene.h"
+#include "pose_aware_depth/core/data/dataset_io.h"
+#include "pose_aware_depth/core/synth/pose_presets.h"
+#include "pose_aware_depth/core/synth/render.h"
+#include "pose_aware_depth/core/synth/scene.h"
 
 namespace pad = pose_aware_depth;
 

@@ -12,7 +12,7 @@
 #include <tf2/exceptions.h>
 #include <tf2_msgs/TFMessage.h>
 
-#include "pose_aware_depth/core/imu_gravity_estimator.h"
+#include "pose_aware_depth/core/geometry/imu_gravity_estimator.h"
 #include "pose_aware_depth/ros/conversions.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

@@ -1,7 +1,7 @@
 // libFuzzer target: frames.csv and frame list files (dataset_io.h readFramesCsv, readFrameList).
 #include "fuzz_support.h"
-#include "pose_aware_depth/core/dataset_io.h"
-#include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/data/dataset_io.h"
+#include "pose_aware_depth/core/base/error.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string path = padepth_fuzz::writeInput(data, size, "_frames.csv");

@@ -2,7 +2,7 @@
 // inside every .pt that says what the model expects. A contract that is accepted must stay within
 // the documented bounds and survive a round trip through toJson().
 #include "fuzz_support.h"
-#include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/base/error.h"
 #include "pose_aware_depth/inference/model_contract.h"
 
 using pose_aware_depth::ModelContract;

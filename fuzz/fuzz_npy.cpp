@@ -1,7 +1,7 @@
 // libFuzzer target: NumPy .npy float32 arrays (array_io.h readNpy).
 #include "fuzz_support.h"
-#include "pose_aware_depth/core/array_io.h"
-#include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/data/array_io.h"
+#include "pose_aware_depth/core/base/error.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string path = padepth_fuzz::writeInput(data, size, ".npy");

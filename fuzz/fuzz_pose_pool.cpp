@@ -2,8 +2,8 @@
 #include <cmath>
 
 #include "fuzz_support.h"
-#include "pose_aware_depth/core/error.h"
-#include "pose_aware_depth/core/pose_pool_io.h"
+#include "pose_aware_depth/core/base/error.h"
+#include "pose_aware_depth/core/synth/pose_pool_io.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string path = padepth_fuzz::writeInput(data, size, "_pool.csv");

@@ -8,7 +8,7 @@
 
 #include <sensor_msgs/image_encodings.h>
 
-#include "pose_aware_depth/core/imu_gravity_estimator.h"
+#include "pose_aware_depth/core/geometry/imu_gravity_estimator.h"
 #include "pose_aware_depth/ros/conversions.h"
 
 namespace {

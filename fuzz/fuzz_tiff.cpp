@@ -1,8 +1,8 @@
 // libFuzzer target: 32-bit float TIFF pages (array_io.h readFloatTiff; the decoding is OpenCV's
 // libtiff, the checks on what it returns are ours).
 #include "fuzz_support.h"
-#include "pose_aware_depth/core/array_io.h"
-#include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/data/array_io.h"
+#include "pose_aware_depth/core/base/error.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string path = padepth_fuzz::writeInput(data, size, ".tif");

@@ -1,7 +1,7 @@
 // libFuzzer target: the nodelet parameter file as `padepth bag-eval --config` reads it
 // (yaml_config.h readSimpleYaml, applyPipelineParameters).
 #include "fuzz_support.h"
-#include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/base/error.h"
 #include "pose_aware_depth/ros/yaml_config.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {

@@ -18,9 +18,9 @@
 #include <string>
 #include <vector>
 
-#include "pose_aware_depth/core/dataset_io.h"
-#include "pose_aware_depth/core/depth_normalisation.h"
-#include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/data/dataset_io.h"
+#include "pose_aware_depth/core/outputs/depth_normalisation.h"
+#include "pose_aware_depth/core/base/error.h"
 #include "pose_aware_depth/inference/depth_predictor.h"
 #include "pose_aware_depth/inference/pose_regressor.h"
 #include "pose_aware_depth/inference/trainer.h"

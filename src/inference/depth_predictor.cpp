@@ -10,7 +10,7 @@
 #include <ATen/Parallel.h>
 #include <torch/script.h>
 
-#include "pose_aware_depth/core/model_input.h"
+#include "pose_aware_depth/core/geometry/model_input.h"
 #include "pose_aware_depth/inference/distributed.h"
 #include "torch_model_io.h"
 

@@ -4,9 +4,9 @@
 #include <cmath>
 #include <sstream>
 
-#include "pose_aware_depth/core/error.h"
-#include "pose_aware_depth/core/input_limits.h"
-#include "pose_aware_depth/core/printable.h"
+#include "pose_aware_depth/core/base/error.h"
+#include "pose_aware_depth/core/base/input_limits.h"
+#include "pose_aware_depth/core/base/printable.h"
 
 namespace pose_aware_depth {
 

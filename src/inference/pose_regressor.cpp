@@ -7,7 +7,7 @@
 
 #include <torch/script.h>
 
-#include "pose_aware_depth/core/model_input.h"
+#include "pose_aware_depth/core/geometry/model_input.h"
 #include "pose_aware_depth/inference/depth_predictor.h"
 #include "torch_model_io.h"
 

@@ -5,7 +5,7 @@
 #include <vector>
 #include <sys/stat.h>
 
-#include "pose_aware_depth/core/printable.h"
+#include "pose_aware_depth/core/base/printable.h"
 #include "pose_aware_depth/inference/depth_predictor.h"
 
 namespace pose_aware_depth {

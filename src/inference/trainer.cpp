@@ -25,10 +25,10 @@
 #include <torch/script.h>
 #include <torch/serialize.h>
 
-#include "pose_aware_depth/core/depth_normalisation.h"
-#include "pose_aware_depth/core/error.h"
-#include "pose_aware_depth/core/perspective_augmentation.h"
-#include "pose_aware_depth/core/resampling_weights.h"
+#include "pose_aware_depth/core/outputs/depth_normalisation.h"
+#include "pose_aware_depth/core/base/error.h"
+#include "pose_aware_depth/core/augment/perspective_augmentation.h"
+#include "pose_aware_depth/core/training/resampling_weights.h"
 #include "pose_aware_depth/inference/depth_predictor.h"
 #include "distributed_group.h"
 #include "pose_aware_depth/inference/distributed.h"

@@ -4,8 +4,8 @@
 #include <set>
 #include <sstream>
 
-#include "pose_aware_depth/core/dataset_io.h"
-#include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/data/dataset_io.h"
+#include "pose_aware_depth/core/base/error.h"
 #include "pose_aware_depth/inference/trainer.h"
 
 namespace pose_aware_depth {

@@ -2,11 +2,11 @@
 
 #include <chrono>
 
-#include "pose_aware_depth/core/crop_augmentation.h"
-#include "pose_aware_depth/core/depth_normalisation.h"
-#include "pose_aware_depth/core/flip_augmentation.h"
-#include "pose_aware_depth/core/perspective_augmentation.h"
-#include "pose_aware_depth/core/random_draws.h"
+#include "pose_aware_depth/core/augment/crop_augmentation.h"
+#include "pose_aware_depth/core/outputs/depth_normalisation.h"
+#include "pose_aware_depth/core/augment/flip_augmentation.h"
+#include "pose_aware_depth/core/augment/perspective_augmentation.h"
+#include "pose_aware_depth/core/base/random_draws.h"
 
 namespace pose_aware_depth {
 namespace training {

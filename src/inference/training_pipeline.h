@@ -16,9 +16,9 @@
 #include <thread>
 #include <vector>
 
-#include "pose_aware_depth/core/depth_normalisation.h"
-#include "pose_aware_depth/core/model_input.h"
-#include "pose_aware_depth/core/photometric_augmentation.h"
+#include "pose_aware_depth/core/outputs/depth_normalisation.h"
+#include "pose_aware_depth/core/geometry/model_input.h"
+#include "pose_aware_depth/core/augment/photometric_augmentation.h"
 #include "pose_aware_depth/inference/trainer.h"
 
 namespace pose_aware_depth {

@@ -28,11 +28,11 @@
 #include <tf2/buffer_core.h>
 #include <tf2_msgs/TFMessage.h>
 
-#include "pose_aware_depth/core/camera_pose.h"
-#include "pose_aware_depth/core/dataset_io.h"
-#include "pose_aware_depth/core/error.h"
-#include "pose_aware_depth/core/input_limits.h"
-#include "pose_aware_depth/core/printable.h"
+#include "pose_aware_depth/core/geometry/camera_pose.h"
+#include "pose_aware_depth/core/data/dataset_io.h"
+#include "pose_aware_depth/core/base/error.h"
+#include "pose_aware_depth/core/base/input_limits.h"
+#include "pose_aware_depth/core/base/printable.h"
 #include "pose_aware_depth/inference/depth_predictor.h"
 #include "pose_aware_depth/inference/model_contract.h"
 #include "pose_aware_depth/ros/compressed_image.h"

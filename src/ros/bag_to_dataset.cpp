@@ -20,9 +20,9 @@
 #include <tf2/buffer_core.h>
 #include <tf2_msgs/TFMessage.h>
 
-#include "pose_aware_depth/core/camera_pose.h"
-#include "pose_aware_depth/core/dataset_io.h"
-#include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/geometry/camera_pose.h"
+#include "pose_aware_depth/core/data/dataset_io.h"
+#include "pose_aware_depth/core/base/error.h"
 #include "pose_aware_depth/ros/compressed_image.h"
 #include "pose_aware_depth/ros/conversions.h"
 #include "pose_aware_depth/ros/tf_lookup.h"

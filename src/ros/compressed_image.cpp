@@ -10,8 +10,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "pose_aware_depth/core/dataset_io.h"
-#include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/data/dataset_io.h"
+#include "pose_aware_depth/core/base/error.h"
 
 namespace pose_aware_depth {
 namespace ros_conv {

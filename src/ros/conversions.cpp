@@ -12,9 +12,9 @@
 #include <tf2_eigen/tf2_eigen.h>
 #include <tf2_msgs/TFMessage.h>
 
-#include "pose_aware_depth/core/dataset_io.h"
-#include "pose_aware_depth/core/input_limits.h"
-#include "pose_aware_depth/core/printable.h"
+#include "pose_aware_depth/core/data/dataset_io.h"
+#include "pose_aware_depth/core/base/input_limits.h"
+#include "pose_aware_depth/core/base/printable.h"
 
 namespace pose_aware_depth {
 namespace ros_conv {

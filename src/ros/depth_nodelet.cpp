@@ -17,7 +17,7 @@
 #include "pose_aware_depth/DepthNodeletConfig.h"
 #include "pose_aware_depth/PoseCheck.h"
 #include "pose_aware_depth/PosePrior.h"
-#include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/base/error.h"
 #include "pose_aware_depth/inference/model_contract.h"
 #include "pose_aware_depth/ros/compressed_image.h"
 #include "pose_aware_depth/ros/conversions.h"

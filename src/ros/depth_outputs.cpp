@@ -12,8 +12,8 @@
 #include <sensor_msgs/point_cloud2_iterator.h>
 #include <tf2_ros/transform_broadcaster.h>
 
-#include "pose_aware_depth/core/depth_colormap.h"
-#include "pose_aware_depth/core/model_input.h"
+#include "pose_aware_depth/core/outputs/depth_colormap.h"
+#include "pose_aware_depth/core/geometry/model_input.h"
 #include "pose_aware_depth/ros/conversions.h"
 
 namespace pose_aware_depth {

@@ -10,10 +10,10 @@
 #include <set>
 #include <sstream>
 
-#include "pose_aware_depth/core/breakdown_plot.h"
-#include "pose_aware_depth/core/error.h"
-#include "pose_aware_depth/core/staged_file.h"
-#include "pose_aware_depth/core/pose_bins.h"
+#include "pose_aware_depth/core/evaluation/breakdown_plot.h"
+#include "pose_aware_depth/core/base/error.h"
+#include "pose_aware_depth/core/base/staged_file.h"
+#include "pose_aware_depth/core/geometry/pose_bins.h"
 
 namespace pose_aware_depth {
 

@@ -8,10 +8,10 @@
 
 #include <opencv2/core.hpp>
 
-#include "pose_aware_depth/core/cpp_encoder.h"
-#include "pose_aware_depth/core/error.h"
-#include "pose_aware_depth/core/flip_augmentation.h"
-#include "pose_aware_depth/core/model_input.h"
+#include "pose_aware_depth/core/geometry/cpp_encoder.h"
+#include "pose_aware_depth/core/base/error.h"
+#include "pose_aware_depth/core/augment/flip_augmentation.h"
+#include "pose_aware_depth/core/geometry/model_input.h"
 #include "pose_aware_depth/inference/pose_regressor.h"
 
 namespace pose_aware_depth {

@@ -3,8 +3,8 @@
 // fuzz target does).
 #include <string>
 
-#include "pose_aware_depth/core/error.h"
-#include "pose_aware_depth/core/printable.h"
+#include "pose_aware_depth/core/base/error.h"
+#include "pose_aware_depth/core/base/printable.h"
 #include "pose_aware_depth/ros/frame_pipeline.h"
 
 namespace pose_aware_depth {

@@ -7,8 +7,8 @@
 #include <tf2_ros/buffer.h>
 #include <tf2_ros/transform_listener.h>
 
-#include "pose_aware_depth/core/camera_pose.h"
-#include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/geometry/camera_pose.h"
+#include "pose_aware_depth/core/base/error.h"
 #include "pose_aware_depth/ros/bag_eval.h"
 #include "pose_aware_depth/ros/conversions.h"
 #include "pose_aware_depth/ros/tf_lookup.h"

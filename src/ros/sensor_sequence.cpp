@@ -7,10 +7,10 @@
 
 #include <cv_bridge/cv_bridge.h>
 
-#include "pose_aware_depth/core/error.h"
-#include "pose_aware_depth/core/imu_simulation.h"
-#include "pose_aware_depth/core/scene.h"
-#include "pose_aware_depth/core/trajectory.h"
+#include "pose_aware_depth/core/base/error.h"
+#include "pose_aware_depth/core/synth/imu_simulation.h"
+#include "pose_aware_depth/core/synth/scene.h"
+#include "pose_aware_depth/core/synth/trajectory.h"
 #include "pose_aware_depth/ros/conversions.h"
 
 namespace pose_aware_depth {

@@ -5,8 +5,8 @@
 #include <limits>
 #include <sstream>
 
-#include "pose_aware_depth/core/error.h"
-#include "pose_aware_depth/core/printable.h"
+#include "pose_aware_depth/core/base/error.h"
+#include "pose_aware_depth/core/base/printable.h"
 
 namespace pose_aware_depth {
 

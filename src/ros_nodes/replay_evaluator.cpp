@@ -2,7 +2,7 @@
 // writes the bag-eval report at the end (replay_evaluator.h; launch/replay_eval.launch).
 #include <ros/ros.h>
 
-#include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/base/error.h"
 #include "pose_aware_depth/ros/replay_evaluator.h"
 
 int main(int argc, char** argv) {

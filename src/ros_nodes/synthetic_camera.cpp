@@ -30,7 +30,7 @@
 #include <tf2_ros/static_transform_broadcaster.h>
 #include <tf2_ros/transform_broadcaster.h>
 
-#include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/base/error.h"
 #include "pose_aware_depth/ros/sensor_sequence.h"
 
 namespace sb = pose_aware_depth::sequence_bag;

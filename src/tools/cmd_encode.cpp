@@ -9,11 +9,11 @@
 #include <sstream>
 
 #include "cli.h"
-#include "pose_aware_depth/core/array_io.h"
-#include "pose_aware_depth/core/cpp_encoder.h"
-#include "pose_aware_depth/core/error.h"
-#include "pose_aware_depth/core/input_limits.h"
-#include "pose_aware_depth/core/staged_file.h"
+#include "pose_aware_depth/core/data/array_io.h"
+#include "pose_aware_depth/core/geometry/cpp_encoder.h"
+#include "pose_aware_depth/core/base/error.h"
+#include "pose_aware_depth/core/base/input_limits.h"
+#include "pose_aware_depth/core/base/staged_file.h"
 
 namespace pose_aware_depth {
 namespace {

@@ -9,9 +9,9 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "cli.h"
-#include "pose_aware_depth/core/array_io.h"
-#include "pose_aware_depth/core/error.h"
-#include "pose_aware_depth/core/floor_estimator.h"
+#include "pose_aware_depth/core/data/array_io.h"
+#include "pose_aware_depth/core/base/error.h"
+#include "pose_aware_depth/core/floor/floor_estimator.h"
 
 namespace pose_aware_depth {
 namespace {

@@ -5,8 +5,8 @@
 
 #include "cli.h"
 #include "preset_flags.h"
-#include "pose_aware_depth/core/dataset_import.h"
-#include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/data/dataset_import.h"
+#include "pose_aware_depth/core/base/error.h"
 
 namespace pose_aware_depth {
 namespace {

@@ -9,9 +9,9 @@
 #include <random>
 
 #include "cli.h"
-#include "pose_aware_depth/core/error.h"
-#include "pose_aware_depth/core/perspective_augmentation.h"
-#include "pose_aware_depth/core/pose_pool_io.h"
+#include "pose_aware_depth/core/base/error.h"
+#include "pose_aware_depth/core/augment/perspective_augmentation.h"
+#include "pose_aware_depth/core/synth/pose_pool_io.h"
 #include "pose_report.h"
 #include "preset_flags.h"
 

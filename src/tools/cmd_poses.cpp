@@ -2,8 +2,8 @@
 #include <iostream>
 
 #include "cli.h"
-#include "pose_aware_depth/core/pose_pool_io.h"
-#include "pose_aware_depth/core/pose_presets.h"
+#include "pose_aware_depth/core/synth/pose_pool_io.h"
+#include "pose_aware_depth/core/synth/pose_presets.h"
 #include "pose_report.h"
 #include "preset_flags.h"
 

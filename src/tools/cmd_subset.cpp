@@ -2,9 +2,9 @@
 #include <iostream>
 
 #include "cli.h"
-#include "pose_aware_depth/core/error.h"
-#include "pose_aware_depth/core/pose_pool_io.h"
-#include "pose_aware_depth/core/subset_sampler.h"
+#include "pose_aware_depth/core/base/error.h"
+#include "pose_aware_depth/core/synth/pose_pool_io.h"
+#include "pose_aware_depth/core/training/subset_sampler.h"
 #include "pose_report.h"
 #include "preset_flags.h"
 

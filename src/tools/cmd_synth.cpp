@@ -15,13 +15,13 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "cli.h"
-#include "pose_aware_depth/core/dataset_io.h"
-#include "pose_aware_depth/core/error.h"
-#include "pose_aware_depth/core/pose_pool_io.h"
-#include "pose_aware_depth/core/pose_presets.h"
-#include "pose_aware_depth/core/render.h"
-#include "pose_aware_depth/core/scene.h"
-#include "pose_aware_depth/core/subset_sampler.h"
+#include "pose_aware_depth/core/data/dataset_io.h"
+#include "pose_aware_depth/core/base/error.h"
+#include "pose_aware_depth/core/synth/pose_pool_io.h"
+#include "pose_aware_depth/core/synth/pose_presets.h"
+#include "pose_aware_depth/core/synth/render.h"
+#include "pose_aware_depth/core/synth/scene.h"
+#include "pose_aware_depth/core/training/subset_sampler.h"
 #include "preset_flags.h"
 #include "synth_preview.h"
 

@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "cli.h"
-#include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/base/error.h"
 
 namespace {
 void printVerbs(std::ostream& o) {

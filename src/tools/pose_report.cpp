@@ -6,7 +6,7 @@
 #include <set>
 #include <sstream>
 
-#include "pose_aware_depth/core/subset_sampler.h"
+#include "pose_aware_depth/core/training/subset_sampler.h"
 
 namespace pose_aware_depth {
 namespace cli {

@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-#include "pose_aware_depth/core/pose_sample.h"
+#include "pose_aware_depth/core/synth/pose_sample.h"
 
 namespace pose_aware_depth {
 namespace cli {

@@ -4,7 +4,7 @@
 #include <cstdio>
 #include <cstdlib>
 
-#include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/base/error.h"
 
 namespace pose_aware_depth {
 namespace cli {

@@ -6,7 +6,7 @@
 #include <string>
 
 #include "cli.h"
-#include "pose_aware_depth/core/pose_presets.h"
+#include "pose_aware_depth/core/synth/pose_presets.h"
 
 namespace pose_aware_depth {
 namespace cli {

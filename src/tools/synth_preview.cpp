@@ -5,7 +5,7 @@
 
 #include <opencv2/imgproc.hpp>
 
-#include "pose_aware_depth/core/cpp_encoder.h"
+#include "pose_aware_depth/core/geometry/cpp_encoder.h"
 
 namespace pose_aware_depth {
 namespace cli {

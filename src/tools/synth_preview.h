@@ -7,7 +7,7 @@
 
 #include <opencv2/core.hpp>
 
-#include "pose_aware_depth/core/dataset_io.h"
+#include "pose_aware_depth/core/data/dataset_io.h"
 
 namespace pose_aware_depth {
 namespace cli {

@@ -23,11 +23,11 @@
 #include <opencv2/core.hpp>
 
 #include "../common/shell_command.h"
-#include "pose_aware_depth/core/camera_model.h"
-#include "pose_aware_depth/core/camera_pose.h"
-#include "pose_aware_depth/core/dataset_io.h"
-#include "pose_aware_depth/core/render.h"
-#include "pose_aware_depth/core/scene.h"
+#include "pose_aware_depth/core/geometry/camera_model.h"
+#include "pose_aware_depth/core/geometry/camera_pose.h"
+#include "pose_aware_depth/core/data/dataset_io.h"
+#include "pose_aware_depth/core/synth/render.h"
+#include "pose_aware_depth/core/synth/scene.h"
 
 namespace pose_aware_depth {
 namespace eval_test {

@@ -26,13 +26,13 @@
 #include <vector>
 
 #include "../common/shell_command.h"
-#include "pose_aware_depth/core/dataset_io.h"
-#include "pose_aware_depth/core/error.h"
-#include "pose_aware_depth/core/model_input.h"
-#include "pose_aware_depth/core/pose_presets.h"
-#include "pose_aware_depth/core/render.h"
-#include "pose_aware_depth/core/rgbd_sample.h"
-#include "pose_aware_depth/core/scene.h"
+#include "pose_aware_depth/core/data/dataset_io.h"
+#include "pose_aware_depth/core/base/error.h"
+#include "pose_aware_depth/core/geometry/model_input.h"
+#include "pose_aware_depth/core/synth/pose_presets.h"
+#include "pose_aware_depth/core/synth/render.h"
+#include "pose_aware_depth/core/geometry/rgbd_sample.h"
+#include "pose_aware_depth/core/synth/scene.h"
 #include "pose_aware_depth/inference/depth_predictor.h"
 #include "pose_aware_depth/inference/distributed.h"
 

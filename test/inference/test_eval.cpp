@@ -16,10 +16,10 @@
 #include <opencv2/imgproc.hpp>
 
 #include "eval_test_support.h"
-#include "pose_aware_depth/core/dataset_io.h"
-#include "pose_aware_depth/core/depth_metrics.h"
-#include "pose_aware_depth/core/depth_normalisation.h"
-#include "pose_aware_depth/core/model_input.h"
+#include "pose_aware_depth/core/data/dataset_io.h"
+#include "pose_aware_depth/core/evaluation/depth_metrics.h"
+#include "pose_aware_depth/core/outputs/depth_normalisation.h"
+#include "pose_aware_depth/core/geometry/model_input.h"
 #include "pose_aware_depth/inference/depth_predictor.h"
 #include "pose_aware_depth/inference/pose_regressor.h"
 

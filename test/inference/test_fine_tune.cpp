@@ -15,11 +15,11 @@
 #include <vector>
 
 #include "../common/shell_command.h"
-#include "pose_aware_depth/core/dataset_io.h"
-#include "pose_aware_depth/core/error.h"
-#include "pose_aware_depth/core/pose_presets.h"
-#include "pose_aware_depth/core/render.h"
-#include "pose_aware_depth/core/scene.h"
+#include "pose_aware_depth/core/data/dataset_io.h"
+#include "pose_aware_depth/core/base/error.h"
+#include "pose_aware_depth/core/synth/pose_presets.h"
+#include "pose_aware_depth/core/synth/render.h"
+#include "pose_aware_depth/core/synth/scene.h"
 #include "pose_aware_depth/inference/depth_predictor.h"
 #include "pose_aware_depth/inference/model_contract.h"
 #include "pose_aware_depth/inference/trainer.h"

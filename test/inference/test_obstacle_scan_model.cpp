@@ -1,5 +1,5 @@
 // The virtual scan from the shipped model's depth (models/default_cpp_pda.pt, true pose) against the
-// scan from ground-truth depth through the same code (which test/core/test_obstacle_band.cpp ties to
+// scan from ground-truth depth through the same code (which test/core/outputs/test_obstacle_band.cpp ties to
 // the generator's geometry). Reports the error per view and pooled; the bounds are loose on purpose:
 // this is a monocular network at 160x120, and the figure is what a user can expect, not a target.
 #include <algorithm>
@@ -10,10 +10,10 @@
 
 #include <gtest/gtest.h>
 
-#include "pose_aware_depth/core/camera_pose.h"
-#include "pose_aware_depth/core/obstacle_band.h"
-#include "pose_aware_depth/core/render.h"
-#include "pose_aware_depth/core/scene.h"
+#include "pose_aware_depth/core/geometry/camera_pose.h"
+#include "pose_aware_depth/core/outputs/obstacle_band.h"
+#include "pose_aware_depth/core/synth/render.h"
+#include "pose_aware_depth/core/synth/scene.h"
 #include "pose_aware_depth/inference/depth_predictor.h"
 
 namespace pad = pose_aware_depth;

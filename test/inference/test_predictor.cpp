@@ -13,9 +13,9 @@
 #include <opencv2/core.hpp>
 
 #include "eval_test_support.h"
-#include "pose_aware_depth/core/cpp_encoder.h"
-#include "pose_aware_depth/core/error.h"
-#include "pose_aware_depth/core/model_input.h"
+#include "pose_aware_depth/core/geometry/cpp_encoder.h"
+#include "pose_aware_depth/core/base/error.h"
+#include "pose_aware_depth/core/geometry/model_input.h"
 #include "pose_aware_depth/inference/depth_predictor.h"
 #include "pose_aware_depth/inference/model_contract.h"
 #include "pose_aware_depth/inference/pose_regressor.h"

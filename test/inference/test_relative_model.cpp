@@ -14,7 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "eval_test_support.h"
-#include "pose_aware_depth/core/dataset_io.h"
+#include "pose_aware_depth/core/data/dataset_io.h"
 #include "pose_aware_depth/inference/dataset_evaluation.h"
 #include "pose_aware_depth/inference/depth_predictor.h"
 

@@ -17,7 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "eval_test_support.h"
-#include "pose_aware_depth/core/dataset_io.h"
+#include "pose_aware_depth/core/data/dataset_io.h"
 
 namespace pose_aware_depth {
 namespace {

@@ -61,7 +61,7 @@ TEST_F(InstallSpace, HoldsWhatRoslaunchAndPadepthNeed) {
         "share/pose_aware_depth/launch/replay_eval.launch", "share/pose_aware_depth/config/default.yaml",
         "share/pose_aware_depth/models/default_cpp_pda.pt", "share/pose_aware_depth/models/pose_regressor.pt",
         "share/pose_aware_depth/models/quality_cpp_pda.pt", "share/pose_aware_depth/models/default_vanilla.pt",
-        "share/pose_aware_depth/msg/PosePrior.msg", "include/pose_aware_depth/core/cpp_encoder.h"}) {
+        "share/pose_aware_depth/msg/PosePrior.msg", "include/pose_aware_depth/core/geometry/cpp_encoder.h"}) {
     EXPECT_TRUE(fs::is_regular_file(fs::path(prefix_) / rel)) << rel << " is not installed";
   }
   // Where the installed trainer looks for make_models.py (src/inference/trainer.cpp): next to its

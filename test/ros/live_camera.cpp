@@ -11,7 +11,7 @@
 #include <tf2_ros/buffer.h>
 #include <tf2_ros/transform_listener.h>
 
-#include "pose_aware_depth/core/camera_pose.h"
+#include "pose_aware_depth/core/geometry/camera_pose.h"
 #include "rostest_support.h"
 
 namespace pose_aware_depth {

@@ -13,8 +13,8 @@
 #include <tf2_ros/buffer.h>
 #include <tf2_ros/transform_listener.h>
 
-#include "pose_aware_depth/core/depth_colormap.h"
-#include "pose_aware_depth/core/obstacle_band.h"
+#include "pose_aware_depth/core/outputs/depth_colormap.h"
+#include "pose_aware_depth/core/outputs/obstacle_band.h"
 #include "ros_test_support.h"
 #include "rostest_support.h"
 

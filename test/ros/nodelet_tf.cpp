@@ -10,7 +10,7 @@
 #include <tf2_ros/static_transform_broadcaster.h>
 #include <tf2_ros/transform_broadcaster.h>
 
-#include "pose_aware_depth/core/cpp_encoder.h"
+#include "pose_aware_depth/core/geometry/cpp_encoder.h"
 #include "ros_test_support.h"
 #include "rostest_support.h"
 

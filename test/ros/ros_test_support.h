@@ -18,12 +18,12 @@
 #include <sensor_msgs/Imu.h>
 #include <sensor_msgs/image_encodings.h>
 
-#include "pose_aware_depth/core/camera_model.h"
-#include "pose_aware_depth/core/camera_pose.h"
-#include "pose_aware_depth/core/imu_simulation.h"
-#include "pose_aware_depth/core/render.h"
-#include "pose_aware_depth/core/scene.h"
-#include "pose_aware_depth/core/trajectory.h"
+#include "pose_aware_depth/core/geometry/camera_model.h"
+#include "pose_aware_depth/core/geometry/camera_pose.h"
+#include "pose_aware_depth/core/synth/imu_simulation.h"
+#include "pose_aware_depth/core/synth/render.h"
+#include "pose_aware_depth/core/synth/scene.h"
+#include "pose_aware_depth/core/synth/trajectory.h"
 #include "pose_aware_depth/ros/conversions.h"
 
 namespace pose_aware_depth {

@@ -25,13 +25,13 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
-#include "pose_aware_depth/core/breakdown_plot.h"
-#include "pose_aware_depth/core/camera_pose.h"
-#include "pose_aware_depth/core/depth_metrics.h"
-#include "pose_aware_depth/core/depth_output.h"
-#include "pose_aware_depth/core/floor_alignment.h"
-#include "pose_aware_depth/core/model_input.h"
-#include "pose_aware_depth/core/pose_bins.h"
+#include "pose_aware_depth/core/evaluation/breakdown_plot.h"
+#include "pose_aware_depth/core/geometry/camera_pose.h"
+#include "pose_aware_depth/core/evaluation/depth_metrics.h"
+#include "pose_aware_depth/core/outputs/depth_output.h"
+#include "pose_aware_depth/core/floor/floor_alignment.h"
+#include "pose_aware_depth/core/geometry/model_input.h"
+#include "pose_aware_depth/core/geometry/pose_bins.h"
 #include "pose_aware_depth/inference/model_contract.h"
 
 namespace pose_aware_depth {

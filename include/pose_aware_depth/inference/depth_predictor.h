@@ -11,11 +11,11 @@
 
 #include <opencv2/core.hpp>
 
-#include "pose_aware_depth/core/camera_model.h"
-#include "pose_aware_depth/core/camera_pose.h"
-#include "pose_aware_depth/core/depth_output.h"
-#include "pose_aware_depth/core/error.h"
-#include "pose_aware_depth/core/model_input.h"
+#include "pose_aware_depth/core/geometry/camera_model.h"
+#include "pose_aware_depth/core/geometry/camera_pose.h"
+#include "pose_aware_depth/core/outputs/depth_output.h"
+#include "pose_aware_depth/core/base/error.h"
+#include "pose_aware_depth/core/geometry/model_input.h"
 #include "pose_aware_depth/inference/model_contract.h"
 
 namespace pose_aware_depth {

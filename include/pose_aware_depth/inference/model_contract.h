@@ -26,10 +26,10 @@
 
 #include <nlohmann/json.hpp>
 
-#include "pose_aware_depth/core/depth_output.h"
-#include "pose_aware_depth/core/depth_normalisation.h"
-#include "pose_aware_depth/core/model_input.h"
-#include "pose_aware_depth/core/pose_encoding.h"
+#include "pose_aware_depth/core/outputs/depth_output.h"
+#include "pose_aware_depth/core/outputs/depth_normalisation.h"
+#include "pose_aware_depth/core/geometry/model_input.h"
+#include "pose_aware_depth/core/geometry/pose_encoding.h"
 
 namespace pose_aware_depth {
 

@@ -6,8 +6,8 @@
 
 #include <opencv2/core.hpp>
 
-#include "pose_aware_depth/core/camera_model.h"
-#include "pose_aware_depth/core/camera_pose.h"
+#include "pose_aware_depth/core/geometry/camera_model.h"
+#include "pose_aware_depth/core/geometry/camera_pose.h"
 #include "pose_aware_depth/inference/model_contract.h"
 
 namespace pose_aware_depth {

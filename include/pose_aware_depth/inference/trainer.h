@@ -53,12 +53,12 @@
 
 #include <optional>
 
-#include "pose_aware_depth/core/camera_pose.h"
-#include "pose_aware_depth/core/depth_normalisation.h"
-#include "pose_aware_depth/core/learning_rate_schedule.h"
-#include "pose_aware_depth/core/photometric_augmentation.h"
-#include "pose_aware_depth/core/pose_encoding.h"
-#include "pose_aware_depth/core/rgbd_sample.h"
+#include "pose_aware_depth/core/geometry/camera_pose.h"
+#include "pose_aware_depth/core/outputs/depth_normalisation.h"
+#include "pose_aware_depth/core/training/learning_rate_schedule.h"
+#include "pose_aware_depth/core/augment/photometric_augmentation.h"
+#include "pose_aware_depth/core/geometry/pose_encoding.h"
+#include "pose_aware_depth/core/geometry/rgbd_sample.h"
 #include "pose_aware_depth/inference/model_contract.h"
 
 namespace pose_aware_depth {

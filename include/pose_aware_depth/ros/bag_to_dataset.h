@@ -42,7 +42,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "pose_aware_depth/core/floor_pose_check.h"
+#include "pose_aware_depth/core/floor/floor_pose_check.h"
 #include "pose_aware_depth/ros/bag_eval.h"
 #include "pose_aware_depth/ros/frame_pipeline.h"
 

@@ -18,9 +18,9 @@
 #include <std_msgs/Header.h>
 
 #include "pose_aware_depth/PosePrior.h"
-#include "pose_aware_depth/core/camera_model.h"
-#include "pose_aware_depth/core/imu_gravity_estimator.h"
-#include "pose_aware_depth/core/imu_simulation.h"
+#include "pose_aware_depth/core/geometry/camera_model.h"
+#include "pose_aware_depth/core/geometry/imu_gravity_estimator.h"
+#include "pose_aware_depth/core/synth/imu_simulation.h"
 #include "pose_aware_depth/ros/frame_pipeline.h"
 
 namespace pose_aware_depth {

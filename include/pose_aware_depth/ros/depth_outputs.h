@@ -23,7 +23,7 @@
 #include <sensor_msgs/Image.h>
 #include <std_msgs/Header.h>
 
-#include "pose_aware_depth/core/obstacle_band.h"
+#include "pose_aware_depth/core/outputs/obstacle_band.h"
 #include "pose_aware_depth/ros/frame_pipeline.h"
 
 namespace tf2_ros {

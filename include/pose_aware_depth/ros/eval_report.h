@@ -13,8 +13,8 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
-#include "pose_aware_depth/core/camera_pose.h"
-#include "pose_aware_depth/core/depth_metrics.h"
+#include "pose_aware_depth/core/geometry/camera_pose.h"
+#include "pose_aware_depth/core/evaluation/depth_metrics.h"
 #include "pose_aware_depth/ros/frame_pipeline.h"
 
 namespace pose_aware_depth {

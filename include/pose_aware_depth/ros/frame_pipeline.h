@@ -25,12 +25,12 @@
 #include <opencv2/core.hpp>
 #include <ros/time.h>
 
-#include "pose_aware_depth/core/camera_model.h"
-#include "pose_aware_depth/core/camera_pose.h"
-#include "pose_aware_depth/core/imu_gravity_estimator.h"
-#include "pose_aware_depth/core/depth_confidence.h"
-#include "pose_aware_depth/core/floor_alignment.h"
-#include "pose_aware_depth/core/pose_self_check.h"
+#include "pose_aware_depth/core/geometry/camera_model.h"
+#include "pose_aware_depth/core/geometry/camera_pose.h"
+#include "pose_aware_depth/core/geometry/imu_gravity_estimator.h"
+#include "pose_aware_depth/core/outputs/depth_confidence.h"
+#include "pose_aware_depth/core/floor/floor_alignment.h"
+#include "pose_aware_depth/core/floor/pose_self_check.h"
 #include "pose_aware_depth/inference/depth_predictor.h"
 #include "pose_aware_depth/ros/tf_lookup.h"
 

@@ -17,9 +17,9 @@
 #include <sensor_msgs/Imu.h>
 #include <tf2_msgs/TFMessage.h>
 
-#include "pose_aware_depth/core/camera_model.h"
-#include "pose_aware_depth/core/dataset_io.h"
-#include "pose_aware_depth/core/render.h"
+#include "pose_aware_depth/core/geometry/camera_model.h"
+#include "pose_aware_depth/core/data/dataset_io.h"
+#include "pose_aware_depth/core/synth/render.h"
 #include "pose_aware_depth/ros/sequence_bag.h"
 
 namespace pose_aware_depth {

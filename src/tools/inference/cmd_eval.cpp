@@ -17,10 +17,10 @@
 #include <vector>
 
 #include "cli.h"
-#include "pose_aware_depth/core/breakdown_plot.h"
-#include "pose_aware_depth/core/depth_normalisation.h"
-#include "pose_aware_depth/core/error.h"
-#include "pose_aware_depth/core/staged_file.h"
+#include "pose_aware_depth/core/evaluation/breakdown_plot.h"
+#include "pose_aware_depth/core/outputs/depth_normalisation.h"
+#include "pose_aware_depth/core/base/error.h"
+#include "pose_aware_depth/core/base/staged_file.h"
 #include "pose_aware_depth/inference/dataset_evaluation.h"
 
 namespace pose_aware_depth {

@@ -3,7 +3,7 @@
 #include <vector>
 
 #include "cli.h"
-#include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/base/error.h"
 #include "pose_aware_depth/inference/trainer.h"
 #include "train_cli_common.h"
 

@@ -16,7 +16,7 @@
 #include <thread>
 
 #include "cli.h"
-#include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/base/error.h"
 
 extern char** environ;
 

@@ -12,7 +12,7 @@
 
 #include "cli.h"
 #include "local_launcher.h"
-#include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/base/error.h"
 #include "pose_aware_depth/inference/distributed.h"
 #include "pose_aware_depth/inference/trainer.h"
 

@@ -5,7 +5,7 @@
 #include <string>
 
 #include "cli.h"
-#include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/base/error.h"
 #include "pose_aware_depth/ros/bag_eval.h"
 #include "pose_aware_depth/ros/frame_pipeline.h"
 #include "pose_aware_depth/ros/yaml_config.h"

@@ -11,8 +11,8 @@
 
 #include "bag_flags.h"
 #include "cli.h"
-#include "pose_aware_depth/core/depth_normalisation.h"
-#include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/outputs/depth_normalisation.h"
+#include "pose_aware_depth/core/base/error.h"
 #include "pose_aware_depth/inference/depth_predictor.h"
 #include "pose_aware_depth/ros/bag_eval.h"
 

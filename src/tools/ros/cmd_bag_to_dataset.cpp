@@ -7,7 +7,7 @@
 
 #include "bag_flags.h"
 #include "cli.h"
-#include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/base/error.h"
 #include "pose_aware_depth/ros/bag_to_dataset.h"
 
 namespace pose_aware_depth {

@@ -22,12 +22,12 @@
 #include <tf2/buffer_core.h>
 
 #include "cli.h"
-#include "pose_aware_depth/core/depth_normalisation.h"
-#include "pose_aware_depth/core/imu_simulation.h"
-#include "pose_aware_depth/core/model_input.h"
-#include "pose_aware_depth/core/render.h"
-#include "pose_aware_depth/core/scene.h"
-#include "pose_aware_depth/core/trajectory.h"
+#include "pose_aware_depth/core/outputs/depth_normalisation.h"
+#include "pose_aware_depth/core/synth/imu_simulation.h"
+#include "pose_aware_depth/core/geometry/model_input.h"
+#include "pose_aware_depth/core/synth/render.h"
+#include "pose_aware_depth/core/synth/scene.h"
+#include "pose_aware_depth/core/synth/trajectory.h"
 #include "pose_aware_depth/inference/depth_predictor.h"
 #include "pose_aware_depth/ros/conversions.h"
 #include "pose_aware_depth/ros/frame_pipeline.h"

@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "cli.h"
-#include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/base/error.h"
 #include "pose_aware_depth/ros/sequence_bag.h"
 
 namespace pose_aware_depth {

@@ -13,10 +13,10 @@
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 
-#include "pose_aware_depth/core/camera_model.h"
-#include "pose_aware_depth/core/camera_pose.h"
-#include "pose_aware_depth/core/render.h"
-#include "pose_aware_depth/core/scene.h"
+#include "pose_aware_depth/core/geometry/camera_model.h"
+#include "pose_aware_depth/core/geometry/camera_pose.h"
+#include "pose_aware_depth/core/synth/render.h"
+#include "pose_aware_depth/core/synth/scene.h"
 
 namespace pose_aware_depth {
 namespace test_support {

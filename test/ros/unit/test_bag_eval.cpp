@@ -16,8 +16,8 @@
 #include <sensor_msgs/Image.h>
 
 #include "bag_test_support.h"
-#include "pose_aware_depth/core/dataset_io.h"
-#include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/data/dataset_io.h"
+#include "pose_aware_depth/core/base/error.h"
 #include "pose_aware_depth/ros/bag_eval.h"
 #include "pose_aware_depth/ros/yaml_config.h"
 

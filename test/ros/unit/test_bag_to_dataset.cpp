@@ -12,9 +12,9 @@
 #include <tf2_msgs/TFMessage.h>
 
 #include "bag_test_support.h"
-#include "pose_aware_depth/core/camera_pose.h"
-#include "pose_aware_depth/core/dataset_io.h"
-#include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/geometry/camera_pose.h"
+#include "pose_aware_depth/core/data/dataset_io.h"
+#include "pose_aware_depth/core/base/error.h"
 #include "pose_aware_depth/ros/bag_to_dataset.h"
 #include "pose_aware_depth/ros/compressed_image.h"
 #include "pose_aware_depth/ros/conversions.h"

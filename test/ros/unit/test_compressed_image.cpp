@@ -8,7 +8,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/base/error.h"
 #include "pose_aware_depth/ros/compressed_image.h"
 
 namespace pose_aware_depth {

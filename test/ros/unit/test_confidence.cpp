@@ -12,7 +12,7 @@
 #include <gtest/gtest.h>
 #include <tf2/buffer_core.h>
 
-#include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/base/error.h"
 #include "pose_aware_depth/ros/frame_pipeline.h"
 #include "ros_test_support.h"
 

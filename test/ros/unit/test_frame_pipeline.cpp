@@ -8,9 +8,9 @@
 #include <gtest/gtest.h>
 #include <tf2/buffer_core.h>
 
-#include "pose_aware_depth/core/cpp_encoder.h"
-#include "pose_aware_depth/core/error.h"
-#include "pose_aware_depth/core/model_input.h"
+#include "pose_aware_depth/core/geometry/cpp_encoder.h"
+#include "pose_aware_depth/core/base/error.h"
+#include "pose_aware_depth/core/geometry/model_input.h"
 #include "pose_aware_depth/ros/conversions.h"
 #include "pose_aware_depth/ros/frame_pipeline.h"
 #include "ros_test_support.h"

@@ -10,10 +10,10 @@
 
 #include <gtest/gtest.h>
 
-#include "pose_aware_depth/core/camera_pose.h"
-#include "pose_aware_depth/core/render.h"
-#include "pose_aware_depth/core/scene.h"
-#include "pose_aware_depth/core/trajectory.h"
+#include "pose_aware_depth/core/geometry/camera_pose.h"
+#include "pose_aware_depth/core/synth/render.h"
+#include "pose_aware_depth/core/synth/scene.h"
+#include "pose_aware_depth/core/synth/trajectory.h"
 #include "pose_aware_depth/ros/frame_pipeline.h"
 #include "ros_test_support.h"
 

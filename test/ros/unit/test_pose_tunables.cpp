@@ -7,7 +7,7 @@
 
 #include <gtest/gtest.h>
 
-#include "pose_aware_depth/core/error.h"
+#include "pose_aware_depth/core/base/error.h"
 #include "pose_aware_depth/ros/frame_pipeline.h"
 #include "ros_test_support.h"
 

@@ -21,10 +21,10 @@
 #include <tf2_msgs/TFMessage.h>
 
 #include "bag_test_support.h"
-#include "pose_aware_depth/core/camera_pose.h"
-#include "pose_aware_depth/core/dataset_io.h"
-#include "pose_aware_depth/core/error.h"
-#include "pose_aware_depth/core/imu_gravity_estimator.h"
+#include "pose_aware_depth/core/geometry/camera_pose.h"
+#include "pose_aware_depth/core/data/dataset_io.h"
+#include "pose_aware_depth/core/base/error.h"
+#include "pose_aware_depth/core/geometry/imu_gravity_estimator.h"
 #include "pose_aware_depth/ros/conversions.h"
 
 namespace pose_aware_depth {

@@ -1,0 +1,109 @@
+#pragma once
+// Floor-prior alignment: the scale (relative_depth, metric_depth) or the scale and shift in inverse
+// depth (relative_inverse_depth) that put a prediction's floor on the floor plane of the pose prior
+// (pitch, roll, height; CONVENTIONS.md), and a temporal filter of that alignment.
+//
+// Geometry. For pixel (u, v), r = K^-1 (u, v, 1) (r_z = 1) and s = g . r with g the prior's gravity
+// (gravityFromPitchRoll). A ray with s > 0 goes down and meets the floor at z-depth h / s, so the
+// prior predicts the floor's disparity x = s / h (1/m) at every downward pixel. In disparity space
+// every kind is affine on the floor: y = alpha x + beta, with y = 1 / raw for the depth kinds (beta = 0)
+// and y = raw for relative_inverse_depth. Along a downward ray nothing lies beyond the floor: counters,
+// tables, walls and objects are nearer, so their y lies ABOVE the floor's line. The fit therefore looks
+// for the line with the most pixels near it (|ln rho| < inlier_band, rho = aligned depth / floor depth
+// = the aligned point's drop below the camera along gravity divided by h) and few pixels beyond it
+// (rho > 1 + inlier_band: the aligned point would be under the floor): hypotheses from quantiles of
+// y / x (scale only) or from pixel pairs (scale and shift), scored as inliers - 3 x violators on a
+// subsample, then refined by iterating the fit on the inliers and the inliers of the fit (median in
+// log space for a scale, least squares weighted by 1 / x^2 for scale and shift). A table top at
+// height t is a plane too, but its hypothesis puts the real floor under the floor (violators), so it
+// loses. Rays going up are used only when the real ceiling height is given (ceiling_height_m; the CPP
+// ceiling C is an encoding constant, not a measurement): they meet the ceiling at x = -s / (H - h).
+//
+// The fit is refused (ok = false, reason set) when fewer than min_support pixels support it: a camera
+// facing a wall or the ceiling, a prior far off, or a prediction without a floor. Limitation: when no
+// floor is visible at all but a large horizontal surface is (a bed or table filling the lower view),
+// that surface is indistinguishable from a floor in a relative prediction and is fitted as one (the
+// scale is then off by h / (h - surface height)); temporal filtering rides out short such spells.
+//
+// Core only (Eigen, OpenCV, std). Cost: see docs/PERFORMANCE.md (bench/bench_floor_alignment.cpp).
+#include <string>
+
+#include <opencv2/core.hpp>
+
+#include "pose_aware_depth/core/geometry/camera_model.h"
+#include "pose_aware_depth/core/geometry/camera_pose.h"
+#include "pose_aware_depth/core/outputs/depth_output.h"
+
+namespace pose_aware_depth {
+
+struct FloorAlignmentOptions {
+  /// |ln(aligned depth / floor depth)| below this makes a pixel floor support (0.12: a 12 % depth
+  /// error; a table 0.4 m high seen from 1.5 m is at ln(1.1 / 1.5) = -0.31, outside).
+  double inlier_band = 0.12;
+  /// Fewest supporting pixels, as a fraction of the map's pixels (0.02 of 160 x 120 = 384 pixels);
+  /// below it the fit is refused.
+  double min_support_fraction = 0.02;
+  /// Depth range in which the prior's floor is used, m (the model's range: beyond it outputs clamp).
+  double min_depth_m = 1.0;
+  double max_depth_m = 10.0;
+  /// Real ceiling height above the floor, m; NaN or <= 0: ceiling not used (the default).
+  double ceiling_height_m = 0.0;
+  /// Candidate pixels are taken on a grid of this step when the map is large (0: automatic, so that
+  /// about 10000 candidates remain).
+  int stride = 0;
+  /// Relative spread (std / mean) of the supporting floor disparities below which a shift is not
+  /// identifiable (all floor pixels at one distance): the scale-and-shift fit is refused.
+  double min_shift_spread = 0.08;
+  /// The supporting pixels' floor distances must span at least this ratio (95th / 5th percentile):
+  /// a wall facing the camera fits any scale in a band of rows at one distance; a floor recedes.
+  double min_distance_ratio = 1.3;
+};
+
+struct FloorAlignmentResult {
+  bool ok = false;
+  std::string reason;          ///< why the fit was refused (empty when ok)
+  DepthAlignment alignment;    ///< valid when ok
+  int candidates = 0;          ///< pixels whose ray meets the floor (or ceiling) inside the depth range
+  int support = 0;             ///< candidates within the inlier band of the final fit
+  int min_support = 0;         ///< the threshold in force, pixels
+  double residual_m = 0.0;     ///< RMS of the supporting points' distance to the floor plane, m
+  double residual_rel = 0.0;   ///< RMS of ln(aligned depth / floor depth) over the support
+  int stride = 1;              ///< candidate grid step used
+};
+
+/// raw: the network's raw output at model resolution (CV_32FC1), `intrinsics` of that map, prior:
+/// the pose prior of the frame. Throws InputError for a wrong map type, intrinsics of another size,
+/// or a non-finite prior; an unusable fit is a refusal (ok = false), not an exception.
+FloorAlignmentResult alignToFloor(const cv::Mat& raw, const CameraIntrinsics& intrinsics, const CameraPose& prior,
+                                  DepthOutputKind kind, const FloorAlignmentOptions& options = {});
+
+/// Temporal filter of an alignment: first-order low-pass of ln(scale) (and of the shift, same gain)
+/// with time constant tau = smoothing_s: each accepted fit moves the state by k = 1 - exp(-dt / tau)
+/// of the way, dt = time since the previous fit. A step is followed to 63 % within tau, 95 % within 3
+/// tau; per-frame noise is divided by about sqrt((2 - k) / k) (10 Hz, tau = 1 s: by 4.5). tau <= 0:
+/// no smoothing. The first fit, a dt <= 0 (time went back: a bag restarted) or a gap longer than
+/// reset_gap_s resets the state to the new fit.
+class AlignmentFilter {
+ public:
+  explicit AlignmentFilter(double smoothing_s = 1.0, double reset_gap_s = 5.0);
+  /// Feeds a fit at time stamp_s (s) and returns the filtered alignment.
+  DepthAlignment update(const DepthAlignment& fit, double stamp_s);
+  bool initialised() const { return initialised_; }
+  /// The filtered alignment (identity before the first update).
+  DepthAlignment current() const;
+  double lastStamp() const { return last_stamp_; }
+  void reset() { initialised_ = false; }
+  /// A new time constant (s, finite; <= 0: none) from the next update on; the state is kept.
+  void setSmoothing(double smoothing_s);
+  double smoothing() const { return smoothing_s_; }
+
+ private:
+  double smoothing_s_;
+  double reset_gap_s_;
+  bool initialised_ = false;
+  double log_scale_ = 0.0;
+  double shift_ = 0.0;
+  double last_stamp_ = 0.0;
+};
+
+}  // namespace pose_aware_depth
