@@ -50,7 +50,7 @@ find_package(catkin REQUIRED COMPONENTS ${PADEPTH_CATKIN_COMPONENTS})
 if(PADEPTH_WITH_ROS)
   add_message_files(DIRECTORY msg FILES PosePrior.msg PoseCheck.msg)
   generate_messages(DEPENDENCIES std_msgs)
-  # The nodelet's runtime-tunable parameters (README "Nodes"): pose_aware_depth/DepthNodeletConfig.h.
+  # The nodelet's runtime-tunable parameters (docs/NODES.md): pose_aware_depth/DepthNodeletConfig.h.
   generate_dynamic_reconfigure_options(cfg/DepthNodelet.cfg)
 endif()
 find_package(Eigen3 REQUIRED NO_MODULE)

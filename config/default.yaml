@@ -1,4 +1,4 @@
-# Default parameters of pose_aware_depth/DepthNodelet (docs/NODELET.md explains each one).
+# Default parameters of pose_aware_depth/DepthNodelet (docs/NODES.md explains each one).
 # Loaded into the nodelet's private namespace by launch/depth.launch; the launch arguments `model`,
 # `pose_model` and `pose_source` override model_path, pose_model_path and pose_source.
 
@@ -50,7 +50,8 @@ confidence_flip: false      # confidence also from a mirrored second forward (do
 confidence_front_scale: 0.6 # confidence factor for predictions in front of the prior's floor; 0 = off
 confidence_edge_scale: 0.3  # confidence factor at depth discontinuities (ln z spread, 3x3); 0 = off
 # Changeable while running (dynamic_reconfigure, cfg/DepthNodelet.cfg): fixed_pitch_deg, fixed_roll_deg,
-# fixed_height_m, on_stale_pose, max_pose_age, max_output_rate, align, align_smoothing_s, min_confidence.
+# fixed_height_m, on_stale_pose, max_pose_age, max_output_rate, align, align_smoothing_s, min_confidence,
+# colorized_min_m, colorized_max_m, obstacle_min_height_m, obstacle_max_height_m.
 colorized_min_m: 1.0        # m, depth/colorized: turbo's blue end
 colorized_max_m: 6.0        # m, depth/colorized: turbo's red end (indoor rooms; up to 10 for the model range)
 obstacle_min_height_m: 0.1  # m above the floor: depth/obstacles and scan keep points from here ...

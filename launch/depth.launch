@@ -10,7 +10,7 @@
   Topics (relative to the camera namespace): subscribes $(arg image) and its sibling camera_info,
   $(arg imu) (pose_source imu); publishes depth/image, depth/camera_info, depth/colorized, depth/rgb,
   depth/obstacles, scan, pose_prior, cpp_map, the level frame on tf and, with points:=true,
-  depth/points, with color_points:=true depth/color_points. See the README, "Nodes".
+  depth/points, with color_points:=true depth/color_points. See docs/NODES.md.
 -->
 <launch>
   <arg name="camera" default="camera" doc="camera namespace; every topic below is relative to it"/>

@@ -15,7 +15,7 @@
 #                         (slow: each Torch file ~10 s, 1 GB to build).
 #   --sanitize=core       the same, core layer alone (no ROS, no Torch) in build_sanitize_core/: test_core
 #                         only, a few minutes from scratch (what CI runs; the full --sanitize build takes
-#                         over an hour on 2 cores; README "Testing: sanitizers and fuzzing").
+#                         over an hour on 2 cores; docs/TESTING.md, "Sanitizers and fuzzing").
 #   --sanitize=thread     ThreadSanitizer build in build_tsan/ (core only, no Torch: Debian's LibTorch and
 #                         its OpenMP are not instrumented); runs test_threads (the worker hand-off tests).
 # Suppressions (third-party code only, each with its reason) are in test/sanitizers/.

@@ -7,7 +7,7 @@ return depth-like output N x 1 x H x W or N x H x W (MiDaS style). Outputs of an
 without the channel axis are adapted by a small scripted wrapper (unsqueeze, bilinear resize to the
 input size) that holds the original module: its weights are stored as they were.
 
-Output kinds (the contract's output.kind; see README "Model output kinds"):
+Output kinds (the contract's output.kind; see docs/MODELS.md, "Model output kinds"):
   metric_depth            the project's own convention: tanh output in [-1, 1] over the depth range
   relative_depth          depth up to an unknown scale
   relative_inverse_depth  inverse depth up to scale and shift (MiDaS, DPT, Depth Anything relative)

@@ -28,14 +28,28 @@ std::vector<std::string> linesOf(const fs::path& p) {
   return out;
 }
 
+// U+2000..U+2BFF (dashes, quotes, arrows, mathematical and technical symbols) is punctuation and
+// symbols to GitHub, which drops it from heading ids; its super- and subscripts (U+2070..U+209F) and
+// letterlike symbols (U+2100..U+214F) are kept. Those code points are the three-byte UTF-8 sequences
+// E2 80 80 .. E2 AF BF.
+bool droppedSymbol(const std::string& s, std::size_t i) {
+  if (i + 2 >= s.size() || static_cast<unsigned char>(s[i]) != 0xE2) return false;
+  const unsigned cp = 0x2000u + ((static_cast<unsigned char>(s[i + 1]) & 0x3Fu) << 6) +
+                      (static_cast<unsigned char>(s[i + 2]) & 0x3Fu);
+  if (cp < 0x2000u || cp > 0x2BFFu) return false;
+  return !(cp >= 0x2070u && cp <= 0x209Fu) && !(cp >= 0x2100u && cp <= 0x214Fu);
+}
+
 // GitHub's heading id: lower case; letters, digits, '-', '_' and spaces kept (bytes of UTF-8 letters
 // too), every space becomes '-', everything else is dropped; inline code ticks and link syntax go.
 std::string headingId(std::string text) {
   // [label](target) -> label
   text = std::regex_replace(text, std::regex(R"(\[([^\]]*)\]\([^)]*\))"), "$1");
   std::string id;
-  for (unsigned char c : text) {
-    if (c >= 0x80) id += static_cast<char>(c);
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const unsigned char c = static_cast<unsigned char>(text[i]);
+    if (droppedSymbol(text, i)) i += 2;
+    else if (c >= 0x80) id += static_cast<char>(c);
     else if (std::isalnum(c)) id += static_cast<char>(std::tolower(c));
     else if (c == '-' || c == '_') id += static_cast<char>(c);
     else if (c == ' ') id += '-';
@@ -154,4 +168,8 @@ TEST(DocLinks, HeadingIdsFollowGitHub) {
   EXPECT_EQ(headingId("Does it work? The paper reproduction"), "does-it-work-the-paper-reproduction");
   EXPECT_EQ(headingId("`padepth eval --align floor`"), "padepth-eval---align-floor");
   EXPECT_EQ(headingId("Nodes: DepthNodelet / synthetic_camera"), "nodes-depthnodelet--synthetic_camera");
+  // Dashes and arrows are dropped, letters beyond ASCII kept.
+  EXPECT_EQ(headingId("Tables 1\u2013" "3 \u2014 smoke run"), "tables-13--smoke-run");
+  EXPECT_EQ(headingId("odom \u2192 camera"), "odom--camera");
+  EXPECT_EQ(headingId("pitch \u03c0/2"), "pitch-\u03c02");
 }
