@@ -1,6 +1,7 @@
 // Floor-prior alignment cost per frame at the default model size (160x120, one thread), on a rendered
-// furnished room: scale only (relative_depth) and scale + shift (relative_inverse_depth). The budget
-// is 1 ms per frame (docs/PERFORMANCE.md).
+// furnished room with the floor in view (the fit accepts it: counter ok = 1): scale only
+// (relative_depth) and scale + shift (relative_inverse_depth), plane test included. The budget is 2 ms
+// per frame (docs/PERFORMANCE.md).
 //
 // Run: <build>/bench/bench_floor_alignment [--benchmark_repetitions=5 --benchmark_report_aggregates_only=true]
 #include <cmath>
@@ -29,7 +30,7 @@ const Frame& frame() {
     const Eigen::AlignedBox3d b = pad::sceneFreeBounds(s);
     f.k = pad::CameraIntrinsics::centred(160, 120, 130.0);
     Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    T.linear() = pad::worldFromCameraRotation(0.7, 75 * M_PI / 180.0, 0.05);
+    T.linear() = pad::worldFromCameraRotation(-0.8, 75 * M_PI / 180.0, 0.05);
     T.translation() = Eigen::Vector3d(b.center().x(), b.center().y(), 1.3);
     for (double dx = 0; !pad::isCameraPositionFree(s, T.translation(), 0.3) && dx < 3; dx += 0.1) {
       T.translation().x() = b.center().x() + dx;

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -143,17 +144,17 @@ TEST(FloorAlignment, RecoversScaleInGeneratedRooms) {
     std::nth_element(q.begin(), q.begin() + q.size() / 2, q.end());
     sum_median_err += std::abs(std::log(q[q.size() / 2] * c));
   }
-  ASSERT_GE(accepted, 9) << "of " << frames;
+  ASSERT_GE(accepted, 6) << "of " << frames;
   std::sort(errs.begin(), errs.end());
   int within8 = 0;
   for (double e : errs) within8 += e < 0.08;
-  // Measured (seed 1601, 11 of 12 accepted): |ln error| 0.7 - 1.9 % on 6 frames, 7.5 % on one, median
-  // 1.9 %; four frames where the floor is mostly hidden behind furniture (pitch 99 deg looking over a
-  // bed, a large low platform) fit a furniture top (ln error 0.35 - 1.1): with only a horizontal surface
-  // in view the scale is ambiguous. Mean 0.24 against 0.54 for the plain median. Bounds: median 3 %,
-  // >= 7 frames within 8 %, mean below 0.6 x the plain median's.
+  // Measured (seed 1601): 7 of 12 accepted, |ln error| 0.1 - 1.6 %. The five refused: four views where
+  // the floor is mostly hidden behind furniture (pitch 81 - 100 deg over a bed, a large low platform),
+  // whose best band fit is a furniture top or a front and would be off by ln 0.28 - 1.9 (they were
+  // accepted before the plane test), and one view near the horizon (pitch 98 deg, 51 supporting pixels;
+  // 3 % off). Bounds: median 3 %, every accepted frame within 8 %, mean below 0.6 x the plain median's.
   EXPECT_LT(errs[errs.size() / 2], 0.03);
-  EXPECT_GE(within8, 7);
+  EXPECT_EQ(within8, accepted);
   EXPECT_LT(sum_err / accepted, 0.6 * sum_median_err / accepted);
 }
 
@@ -231,6 +232,57 @@ TEST(FloorAlignment, RefusesWithoutFloorSupport) {
   r = pad::alignToFloor(ones, k, level, pad::DepthOutputKind::kRelativeDepth);
   EXPECT_FALSE(r.ok);
   EXPECT_NE(r.reason.find("height"), std::string::npos);
+}
+
+// Bad predictions and priors are refusals with a reason and a counted kind, never exceptions: NaN or
+// infinite output, a constant output (every kind), a far-off prior, and the refusal names.
+TEST(FloorAlignment, BadPredictionsAndPriorsAreRefusals) {
+  std::mt19937_64 rng(1603);
+  pad::test_support::RoomViewOptions view;
+  view.min_floor_fraction = 0.3;
+  const RoomFrame f = renderRoom(5, rng, view);
+  const pad::DepthOutputKind kinds[] = {pad::DepthOutputKind::kMetricDepth, pad::DepthOutputKind::kRelativeDepth,
+                                        pad::DepthOutputKind::kRelativeInverseDepth};
+  for (pad::DepthOutputKind kind : kinds) {
+    const std::string name = pad::depthOutputKindName(kind);
+    // The clean view aligns (the baseline of the refusals below).
+    const cv::Mat good = kind == pad::DepthOutputKind::kRelativeInverseDepth ? 1.0 / f.depth : f.depth * 1.0;
+    pad::FloorAlignmentResult r = pad::alignToFloor(good, f.k, f.pose, kind);
+    ASSERT_TRUE(r.ok) << name << ": " << r.reason;
+    EXPECT_EQ(r.refusal, pad::FloorRefusal::kNone);
+    // NaN and infinity everywhere: no usable floor ray.
+    for (float bad : {std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity()}) {
+      r = pad::alignToFloor(cv::Mat(f.depth.size(), CV_32FC1, cv::Scalar(bad)), f.k, f.pose, kind);
+      EXPECT_FALSE(r.ok) << name;
+      EXPECT_EQ(r.refusal, pad::FloorRefusal::kNoFloorRays) << name << ": " << r.reason;
+      EXPECT_NE(r.reason.find("finite prediction"), std::string::npos) << r.reason;
+    }
+    // A constant output does not recede like the floor: the plane test leaves too little support.
+    r = pad::alignToFloor(cv::Mat(f.depth.size(), CV_32FC1, cv::Scalar(0.7f)), f.k, f.pose, kind);
+    EXPECT_FALSE(r.ok) << name;
+    EXPECT_FALSE(r.reason.empty());
+    // A prior far off: the roll 40 deg off either way (the tilt test), and for the depth kinds the
+    // pitch 40 deg too high or too low. For inverse depth a pitch error alone cannot be refused: with
+    // roll 0 the floor's disparity is affine in the image row under any pitch, so a scale and shift
+    // absorb it (the pose self-check is what notices).
+    std::vector<pad::CameraPose> off(2, f.pose);
+    off[0].roll += 40 * kDeg;
+    off[1].roll -= 40 * kDeg;
+    if (kind != pad::DepthOutputKind::kRelativeInverseDepth) {
+      off.push_back(f.pose);
+      off.back().pitch += 40 * kDeg;
+      off.push_back(f.pose);
+      off.back().pitch -= 40 * kDeg;
+    }
+    for (const pad::CameraPose& o : off) {
+      r = pad::alignToFloor(good, f.k, o, kind);
+      EXPECT_FALSE(r.ok) << name << " pitch " << o.pitch / kDeg << " roll " << o.roll / kDeg << " scale " << r.alignment.scale;
+      EXPECT_NE(r.refusal, pad::FloorRefusal::kNone);
+      EXPECT_FALSE(r.reason.empty());
+    }
+  }
+  EXPECT_STREQ(pad::floorRefusalName(pad::FloorRefusal::kFacingSurface), "facing_surface");
+  EXPECT_STREQ(pad::floorRefusalName(pad::FloorRefusal::kLittleSupport), "little_support");
 }
 
 TEST(FloorAlignment, BadInputThrows) {
