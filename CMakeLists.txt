@@ -205,7 +205,6 @@ if(CATKIN_ENABLE_TESTING)
   file(GLOB_RECURSE PADEPTH_CORE_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/core/*.cpp)
   catkin_add_gtest(test_core ${PADEPTH_CORE_TESTS})
   target_link_libraries(test_core pose_aware_depth_core)
-  target_include_directories(test_core PRIVATE ${PROJECT_SOURCE_DIR}/test/core ${PROJECT_SOURCE_DIR}/test)
   target_compile_definitions(test_core PRIVATE
     PADEPTH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     PADEPTH_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/test/data"

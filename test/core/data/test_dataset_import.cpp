@@ -16,14 +16,14 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "common/shell_command.h"
+#include "../../common/shell_command.h"
 #include "pose_aware_depth/core/geometry/camera_pose.h"
 #include "pose_aware_depth/core/data/dataset_import.h"
 #include "pose_aware_depth/core/data/dataset_io.h"
 #include "pose_aware_depth/core/base/error.h"
 #include "pose_aware_depth/core/synth/render.h"
 #include "pose_aware_depth/core/synth/scene.h"
-#include "support/synthetic_floor.h"
+#include "../support/synthetic_floor.h"
 
 namespace pad = pose_aware_depth;
 namespace fs = std::filesystem;

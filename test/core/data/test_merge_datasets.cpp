@@ -12,7 +12,7 @@
 
 #include <gtest/gtest.h>
 
-#include "common/shell_command.h"
+#include "../../common/shell_command.h"
 #include "pose_aware_depth/core/data/dataset_io.h"
 
 namespace pad = pose_aware_depth;

@@ -14,7 +14,7 @@
 #include "pose_aware_depth/core/floor/floor_alignment.h"
 #include "pose_aware_depth/core/synth/render.h"
 #include "pose_aware_depth/core/synth/scene.h"
-#include "support/synthetic_floor.h"
+#include "../support/synthetic_floor.h"
 
 namespace pad = pose_aware_depth;
 

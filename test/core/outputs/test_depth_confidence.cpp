@@ -8,7 +8,7 @@
 #include "pose_aware_depth/core/geometry/camera_pose.h"
 #include "pose_aware_depth/core/outputs/depth_confidence.h"
 #include "pose_aware_depth/core/base/error.h"
-#include "support/synthetic_floor.h"
+#include "../support/synthetic_floor.h"
 
 namespace pad = pose_aware_depth;
 

@@ -14,7 +14,7 @@
 #include "pose_aware_depth/core/base/error.h"
 #include "pose_aware_depth/core/geometry/pose_bins.h"
 #include "pose_aware_depth/core/training/subset_sampler.h"
-#include "support/synthetic_floor.h"
+#include "../support/synthetic_floor.h"
 
 namespace pad = pose_aware_depth;
 
