@@ -121,7 +121,7 @@ if(PADEPTH_WITH_TORCH)
   # Only the trainer looks up scripts/make_models.py in the source tree; the define stays on its one
   # file so the other translation units do not depend on where the source lies (ccache hits across
   # checkouts).
-  set_property(SOURCE ${PROJECT_SOURCE_DIR}/src/inference/trainer.cpp APPEND PROPERTY
+  set_property(SOURCE ${PROJECT_SOURCE_DIR}/src/inference/trainer_model_init.cpp APPEND PROPERTY
     COMPILE_DEFINITIONS PADEPTH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   # A sanitizer build may leave this layer uninstrumented (-DPADEPTH_SANITIZE_TORCH_LAYER=OFF, what
   # run_tests.sh --sanitize does without --with-torch-tests): its Torch translation units are the
@@ -301,7 +301,8 @@ if(PADEPTH_BUILD_FUZZERS)
   foreach(f base/printable base/input_limits base/staged_file data/array_io data/dataset_io geometry/rgbd_sample
       geometry/camera_model geometry/camera_pose synth/pose_pool_io synth/pose_presets geometry/pose_encoding
       geometry/imu_gravity_estimator outputs/depth_output outputs/depth_normalisation geometry/model_input
-      geometry/cpp_encoder synth/scene_generator synth/scene_geometry synth/scene_materials)
+      geometry/cpp_encoder synth/scene_generator synth/scene_furniture synth/scene_realism synth/scene_geometry
+      synth/scene_materials)
     list(APPEND PADEPTH_FUZZ_READERS src/core/${f}.cpp)
   endforeach()
   if(PADEPTH_WITH_TORCH)

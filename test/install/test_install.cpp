@@ -64,8 +64,8 @@ TEST_F(InstallSpace, HoldsWhatRoslaunchAndPadepthNeed) {
         "share/pose_aware_depth/msg/PosePrior.msg", "include/pose_aware_depth/core/geometry/cpp_encoder.h"}) {
     EXPECT_TRUE(fs::is_regular_file(fs::path(prefix_) / rel)) << rel << " is not installed";
   }
-  // Where the installed trainer looks for make_models.py (src/inference/trainer.cpp): next to its
-  // executable, ../../share/pose_aware_depth/scripts.
+  // Where the installed trainer looks for make_models.py (src/inference/trainer_model_init.cpp): next
+  // to its executable, ../../share/pose_aware_depth/scripts.
   const fs::path make_models = fs::path(prefix_) / "lib/pose_aware_depth/../../share/pose_aware_depth/scripts/make_models.py";
   EXPECT_TRUE(fs::is_regular_file(make_models));
   // Its imports resolve there (it imports model_source_paths.py from its own folder); --help comes
