@@ -95,7 +95,7 @@ DistributedEnv distributedEnvFromEnvironment(const std::function<const char*(con
     throw InputError(std::string(size_name) + "=" + std::to_string(env.world_size) +
                      " but MASTER_ADDR is not set: export MASTER_ADDR (the host of rank 0) and MASTER_PORT "
                      "(a free TCP port there) on every rank" +
-                     (env.source == "slurm" ? " (Slurm sets neither; see the README's srun example)" : ""));
+                     (env.source == "slurm" ? " (Slurm sets neither; see the srun example in docs/DISTRIBUTED.md)" : ""));
   }
   if (get("MASTER_PORT") == nullptr) {
     throw InputError(std::string(size_name) + "=" + std::to_string(env.world_size) +
@@ -370,7 +370,7 @@ torch::Device parseTorchDevice(const std::string& name, int local_rank) {
   }
   if (!torch::cuda::is_available()) {
     throw InputError("--device " + name + ": this build's LibTorch has no CUDA (or no GPU is visible); build "
-                     "against a CUDA LibTorch with cmake -DTorch_DIR=<libtorch>/share/cmake/Torch (README, "
+                     "against a CUDA LibTorch with cmake -DTorch_DIR=<libtorch>/share/cmake/Torch (docs/DISTRIBUTED.md, "
                      "\"GPUs and clusters\"), or use --device cpu");
   }
   const int count = static_cast<int>(torch::cuda::device_count());

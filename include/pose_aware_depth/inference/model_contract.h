@@ -43,7 +43,7 @@ struct ModelContract {
   /// most 4096 pixels, at most 8 Mpx in all (2^23, e.g. 4096 x 2048: a 7-channel float input of
   /// 235 MB), at most 64 channels, lengths (ceiling_m, clip_tau_m, depth.max_m) at most 1000 m.
   /// What the network itself allocates is up to its code: a TorchScript file is a program, so load
-  /// only models you trust (README, "Trust model").
+  /// only models you trust (docs/MODELS.md, "Trust model").
   static constexpr int kMaxInputSide = 4096;
   static constexpr long long kMaxInputPixels = 1LL << 23;
   static constexpr int kMaxInputChannels = 64;

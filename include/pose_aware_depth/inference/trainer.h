@@ -189,7 +189,7 @@ struct TrainOptions {
   /// BatchNorm layers stay in eval mode while training: they normalise with the parent's running
   /// statistics and never update them, while their affine weights and every other layer train.
   /// For fine-tuning (--init) on few frames or small batches, where batch statistics are noisy and
-  /// the running statistics would drift to them (README, fine-tuning). No effect on GroupNorm models.
+  /// the running statistics would drift to them (docs/ROBOT_DATA.md, "Fine-tune"). No effect on GroupNorm models.
   bool freeze_bn = false;
   double pda_scale = 0.1;      ///< PDA half range s, rad (angles uniform in [-s, s])
   /// PDA's batch scheme. Joint (the paper's): each frame enters as its original and its warped view,

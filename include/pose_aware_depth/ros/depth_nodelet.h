@@ -1,7 +1,7 @@
 #pragma once
 // pose_aware_depth/DepthNodelet: rectified colour image + camera_info + IMU or tf gravity -> camera
 // pose prior (pitch, roll, height) -> CPP map -> TorchScript depth network -> depth/image.
-// Topics, parameters and required tf: README.md, section "Nodes". The per-frame work is FramePipeline
+// Topics, parameters and required tf: docs/NODES.md, "DepthNodelet". The per-frame work is FramePipeline
 // (frame_pipeline.h), shared with `padepth bag-eval`; this class is the ROS shell around it:
 // parameters, lazy subscriptions, a one-slot latest-frame hand-off to a worker thread, publishing,
 // throttled warnings and diagnostics.

@@ -100,7 +100,7 @@ int runEval(const std::vector<std::string>& args) {
               "figures, an unaligned copy under 'unaligned'",
               "none")
       .option("threads", "N", "LibTorch intra-op threads (0: one per core)", "0")
-      .option("device", "cpu|cuda|cuda:N", "where the model runs (CUDA needs a CUDA LibTorch, see README)", "cpu")
+      .option("device", "cpu|cuda|cuda:N", "where the model runs (CUDA needs a CUDA LibTorch, see docs/DISTRIBUTED.md)", "cpu")
       .option("batch", "N", "frames per forward pass", "8")
       .option("depth-range", "MIN,MAX",
               "score ground truth in [MIN, MAX] m (default: the model contract's range, [1, 10] m for the paper's "

@@ -45,7 +45,7 @@ int runTrain(const std::vector<std::string>& args) {
       "Ctrl-C (or SIGTERM) writes the checkpoint and exits with 130 (143); --resume continues it.\n"
       "Data parallel: --nproc N on one machine, or any launcher that sets RANK, WORLD_SIZE, LOCAL_RANK,\n"
       "MASTER_ADDR, MASTER_PORT (torchrun --no_python --nproc_per_node N padepth train ...; Slurm srun with\n"
-      "MASTER_ADDR / MASTER_PORT exported): --batch is per rank, rank 0 writes (README, data-parallel).\n"
+      "MASTER_ADDR / MASTER_PORT exported): --batch is per rank, rank 0 writes (docs/DISTRIBUTED.md).\n"
       "On a busy shared CPU, OMP_WAIT_POLICY=PASSIVE in the environment avoids OpenMP spin-wait stalls\n"
       "with --threads 2 (measured 5.7 -> 2.0 s per step at load 7-8 on 2 cores; same weights).\n\n"
       "example:\n"

@@ -63,7 +63,7 @@ inline void addCommonFlags(cli::ArgParser& p) {
       .option("flip-prob", "P", "probability of the random horizontal flip", "0.5")
       .flag("freeze-bn", "keep BatchNorm layers in eval mode (the parent's running statistics, never updated; "
                          "their affine weights still train): for fine-tuning with --init on small batches "
-                         "(README, fine-tuning)")
+                         "(docs/ROBOT_DATA.md, fine-tune)")
       .option("max-steps", "N", "stop after N optimiser steps in all (0: no limit)", "0")
       .option("val-every", "N", "validate every N steps (0: after every epoch)", "0")
       .option("python", "EXE", "interpreter for scripts/make_models.py (with --arch)", "/usr/bin/python3")
@@ -82,9 +82,9 @@ inline void addCommonFlags(cli::ArgParser& p) {
               "hue), gamma, jpeg",
               "off")
       .option("device", "cpu|cuda|cuda:N",
-              "where to train (cuda = cuda:LOCAL_RANK under a launcher; needs a CUDA LibTorch, see README)", "cpu")
+              "where to train (cuda = cuda:LOCAL_RANK under a launcher; needs a CUDA LibTorch, see docs/DISTRIBUTED.md)", "cpu")
       .option("nproc", "N",
-              "data parallel on this machine: start N ranks (global batch = N x --batch; see README)", "1")
+              "data parallel on this machine: start N ranks (global batch = N x --batch; see docs/DISTRIBUTED.md)", "1")
       .option("master-port", "PORT", "with --nproc: rendezvous port on 127.0.0.1 (0: a free one)", "0")
       .option("dist-timeout", "S",
               "data parallel: seconds to wait for the other ranks (rendezvous, each collective) before "

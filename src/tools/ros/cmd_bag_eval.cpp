@@ -94,7 +94,7 @@ int runBagEval(const std::vector<std::string>& raw_args) {
       "Exit status: 0 when at least one frame was scored (a damaged bag gives partial results, flagged in the\n"
       "report), 1 when nothing could be evaluated (the report still lists why), 2 for bad flags.\n\n"
       "examples:\n"
-      "  padepth bag-eval --bag run.bag --model models/default_cpp_pda.pt --model models/vanilla.pt --report out/\n"
+      "  padepth bag-eval --bag run.bag --model models/default_cpp_pda.pt --model models/default_vanilla.pt --report out/\n"
       "  padepth bag-eval --bag run.bag --model m.pt --pose-source tf --report out_tf --write-bag out_tf/pred.bag\n"
       "  padepth bag-eval --bag run.bag --model m.pt --config config/default.yaml --pose-source imu --report out");
   if (!p.parse(args)) return 0;

@@ -19,7 +19,7 @@
 // floor alignment): an aligned prediction has its floor at the prior's height by construction.
 //
 // Limitation: a pose-conditioned model (CPP input) is given the prior it is checked against, and
-// partly follows it; the measured offsets are then smaller than the true ones (see README, "Pose
+// partly follows it; the measured offsets are then smaller than the true ones (see docs/NODES.md, "Pose
 // self-check", for the figures of the shipped model). Core only (Eigen, OpenCV, std).
 #include <deque>
 #include <limits>
