@@ -92,13 +92,19 @@ DatasetEvalOutput evaluateDataset(const DatasetEvalOptions& opt) {
   }
   if (!contract.usesPose() && (run.noise.any() || run.pose_source == "predicted")) {
     log << "padepth eval: note: '" << run.model_path << "' takes no pose (encoding none); the pose "
-        << "noise / pose source do not change its output" << (run.align == EvalAlignment::kFloor ? " (but the floor alignment uses it)" : "") << "\n";
+        << "noise / pose source do not change its output" << (isFloorAlignment(run.align) ? " (but the floor alignment uses it)" : "") << "\n";
   }
   if (contract.isRelative() && run.align == EvalAlignment::kNone) {
     log << "padepth eval: note: '" << run.model_path << "' outputs " << depthOutputKindName(contract.output_kind)
         << "; without --align its figures mean nothing (try --align floor)\n";
   }
+  if (run.align == EvalAlignment::kFloorScale && contract.isRelative()) {
+    throw EvalOptionsError("--align floor_scale corrects the scale of metric_depth models only; '" + run.model_path +
+                           "' outputs " + depthOutputKindName(contract.output_kind) +
+                           ": use --align floor (relative_depth, relative_inverse_depth)");
+  }
   FloorAlignmentOptions floor_options = opt.floor;
+  floor_options.keep_support_mask = isFloorAlignment(run.align);
   floor_options.min_depth_m = contract.depth_min_m;
   floor_options.max_depth_m = contract.depth_max_m;
   run.threads = setTorchThreads(opt.threads);
@@ -193,6 +199,7 @@ DatasetEvalOutput evaluateDataset(const DatasetEvalOptions& opt) {
   const bool aligning = run.align != EvalAlignment::kNone;
   json frames_json = json::array();
   std::vector<double> scales;
+  FloorDiagnosticsSummary floor_summary;
 
   auto loadChunk = [&](std::size_t begin) {
     std::vector<DatasetFrame> chunk;
@@ -245,7 +252,8 @@ DatasetEvalOutput evaluateDataset(const DatasetEvalOptions& opt) {
       }
       FrameAlignment fa;
       const cv::Mat depth =
-          alignedDepth(raw, geometry[i], contract, run.align, chunk[i].depth, given[i], floor_options, &fa);
+          alignedDepth(raw, geometry[i], contract, run.align, chunk[i].depth, given[i], floor_options, &fa,
+                       opt.floor_scale_guard);
       // Binning by the TRUE pose, whatever the model was given.
       acc.addFrame(depth, chunk[i].depth, rec.pose);
       DepthMetricsAccumulator one(run.depth_min_m, run.depth_max_m);
@@ -272,11 +280,14 @@ DatasetEvalOutput evaluateDataset(const DatasetEvalOptions& opt) {
         } else {
           ++run.frames_refused;
         }
-        if (run.align == EvalAlignment::kFloor) {
+        if (isFloorAlignment(run.align)) {
           aj["support"] = fa.floor.support;
           aj["candidates"] = fa.floor.candidates;
           aj["residual_m"] = fa.floor.ok ? json(fa.floor.residual_m) : json();
           if (!fa.floor.ok) aj["reason"] = fa.floor.reason;
+          aj["diagnostics"] = floorFrameDiagnostics(fa, run.align, raw, geometry[i], contract, chunk[i].depth,
+                                                    rec.pose, depth, run.depth_min_m, run.depth_max_m);
+          floor_summary.add(aj["diagnostics"]);
         }
         fj["alignment"] = aj;
       }
@@ -380,6 +391,13 @@ DatasetEvalOutput evaluateDataset(const DatasetEvalOptions& opt) {
                         {"output_kind", depthOutputKindName(contract.output_kind)},
                         {"frames_refused", run.frames_refused},
                         {"median_scale", median_scale}};
+    if (isFloorAlignment(run.align)) {
+      out["alignment"]["diagnostics"] = floor_summary.toJson();
+      if (run.align == EvalAlignment::kFloorScale) out["alignment"]["guard"] = {
+          {"min_scale", opt.floor_scale_guard.min_scale}, {"max_scale", opt.floor_scale_guard.max_scale},
+          {"min_support_fraction", opt.floor_scale_guard.min_support_fraction},
+          {"max_residual_rel", opt.floor_scale_guard.max_residual_rel}};
+    }
     out["counts"]["frames_alignment_refused"] = run.frames_refused;
     out["unaligned"] = {{"metrics", result.unaligned.toJson()}};
   }

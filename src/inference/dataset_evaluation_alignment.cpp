@@ -1,4 +1,4 @@
-// The evaluation's alignment modes (none, median, lsq, floor): their names and descriptions, and the
+// The evaluation's alignment modes (none, median, lsq, floor, floor_scale): their names and descriptions, and the
 // depth of one frame after its alignment (dataset_evaluation.h).
 #include <limits>
 #include <string>
@@ -16,6 +16,7 @@ const char* evalAlignmentName(EvalAlignment a) {
     case EvalAlignment::kMedian: return "median";
     case EvalAlignment::kLeastSquares: return "lsq";
     case EvalAlignment::kFloor: return "floor";
+    case EvalAlignment::kFloorScale: return "floor_scale";
   }
   return "?";
 }
@@ -25,7 +26,8 @@ EvalAlignment parseEvalAlignment(const std::string& name) {
   if (name == "median") return EvalAlignment::kMedian;
   if (name == "lsq") return EvalAlignment::kLeastSquares;
   if (name == "floor") return EvalAlignment::kFloor;
-  throw InputError("alignment '" + name + "' is not one of none, median, lsq, floor");
+  if (name == "floor_scale") return EvalAlignment::kFloorScale;
+  throw InputError("alignment '" + name + "' is not one of none, median, lsq, floor, floor_scale");
 }
 
 std::string evalAlignmentDescription(EvalAlignment a, DepthOutputKind kind) {
@@ -47,6 +49,9 @@ std::string evalAlignmentDescription(EvalAlignment a, DepthOutputKind kind) {
       return std::string("floor alignment from the pose prior given to the model (") +
              (inverse ? "scale and shift in inverse depth" : "scale in depth") +
              "), no ground truth: a deployment figure; refused frames are uncovered";
+    case EvalAlignment::kFloorScale:
+      return "scale correction of the metric output from the pose prior's floor where the fit is strong "
+             "(floor_scale guard), else the model's own scale; no ground truth: a deployment figure";
   }
   return "";
 }
@@ -60,7 +65,8 @@ FloorAlignmentOptions floorOptionsFor(const ModelContract& contract) {
 
 cv::Mat alignedDepth(const cv::Mat& raw_model, const ModelGeometry& geometry, const ModelContract& c,
                      EvalAlignment mode, const cv::Mat& gt, const CameraPose& prior,
-                     const FloorAlignmentOptions& floor_options, FrameAlignment* outcome) {
+                     const FloorAlignmentOptions& floor_options, FrameAlignment* outcome,
+                     const FloorScaleGuard& guard) {
   FrameAlignment local;
   FrameAlignment& o = outcome ? *outcome : local;
   o = FrameAlignment();
@@ -83,6 +89,15 @@ cv::Mat alignedDepth(const cv::Mat& raw_model, const ModelGeometry& geometry, co
     o.floor = alignToFloor(raw_model, geometry.model, prior, kind, floor_options);
     if (!o.floor.ok) return uncovered();
     o.alignment = o.floor.alignment;
+  }
+  if (mode == EvalAlignment::kFloorScale) {
+    if (isRelative(kind)) {
+      throw InputError(std::string("floor_scale corrects metric_depth outputs only; this model outputs ") +
+                       depthOutputKindName(kind) + ": use floor (for relative_depth and relative_inverse_depth)");
+    }
+    o.floor = alignToFloor(raw_model, geometry.model, prior, kind, floor_options);
+    o.scale_guard = decideFloorScale(o.floor, static_cast<int>(raw_model.total()), guard);
+    o.alignment = o.scale_guard.alignment;
   }
   return depthToSource(applyDepthAlignment(raw_model, kind, o.alignment, c.depth_min_m, c.depth_max_m), geometry);
 }

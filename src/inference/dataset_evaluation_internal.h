@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -42,6 +43,28 @@ struct Baseline {
 
 Baseline averageDepthMap(const DatasetReader& reader, const std::vector<std::size_t>& rows, const ModelInputSpec& spec,
                          const DepthRange& range, const std::string& list_path);
+
+// ---- floor diagnostics (dataset_evaluation_floor.cpp) ------------------------------------------------
+
+/// One frame of a floor mode: the fit (kind, support, residual, tilt), the floor_scale verdict, the
+/// support mask against the true floor at the model's size (floor_fraction, precision, recall), and the
+/// median ln(depth / lsq oracle's depth) over the scored pixels [min_depth_m, max_depth_m]. depth: the
+/// frame's aligned depth at the ground truth's size.
+json floorFrameDiagnostics(const FrameAlignment& fa, EvalAlignment mode, const cv::Mat& raw_model,
+                           const ModelGeometry& geometry, const ModelContract& contract, const cv::Mat& gt,
+                           const CameraPose& truth, const cv::Mat& depth, double min_depth_m, double max_depth_m);
+
+/// The run's summary of floorFrameDiagnostics: fits by kind, frames with the floor in view (at least
+/// kFloorInView of the pixels) refused and frames without it accepted, median precision and recall of
+/// the floor mask on accepted frames with the floor in view, the scale against the oracle.
+struct FloorDiagnosticsSummary {
+  static constexpr double kFloorInView = 0.02;
+  std::map<std::string, std::int64_t> fits, scale_verdicts;
+  std::int64_t floor_in_view_frames = 0, accepted_without_floor = 0, refused_with_floor = 0;
+  std::vector<double> precision, recall, log_ratio;
+  void add(const json& frame_diagnostics);
+  json toJson() const;
+};
 
 // ---- reporting (dataset_evaluation_report.cpp) -----------------------------------------------------
 

@@ -79,7 +79,7 @@ std::string markdownReport(const EvalRun& run, const ModelContract& contract, co
   }
   if (!contract.usesPose()) {
     o << "  (this model takes no pose: the pose source does not change its output"
-      << (run.align == EvalAlignment::kFloor ? "; the floor alignment uses it" : "") << ")\n";
+      << (isFloorAlignment(run.align) ? "; the floor alignment uses it" : "") << ")\n";
   }
   if (contract.isRelative() || unaligned) {
     o << "- output: " << depthOutputKindName(contract.output_kind) << "; alignment `" << evalAlignmentName(run.align)

@@ -30,6 +30,7 @@
 #include "pose_aware_depth/core/evaluation/depth_metrics.h"
 #include "pose_aware_depth/core/outputs/depth_output.h"
 #include "pose_aware_depth/core/floor/floor_alignment.h"
+#include "pose_aware_depth/core/floor/floor_scale_guard.h"
 #include "pose_aware_depth/core/geometry/model_input.h"
 #include "pose_aware_depth/core/geometry/pose_bins.h"
 #include "pose_aware_depth/inference/model_contract.h"
@@ -54,24 +55,31 @@ CameraPose noisyPose(const CameraPose& truth, const PoseNoise& noise, std::int64
 
 /// --align: none (the output as the contract says; for a relative model 1 / raw or raw, useless),
 /// median / lsq (per-image oracle alignments from ground truth: structure only), floor (from the pose
-/// prior given to the model: deployable).
-enum class EvalAlignment { kNone, kMedian, kLeastSquares, kFloor };
-const char* evalAlignmentName(EvalAlignment a);            ///< "none", "median", "lsq", "floor"
-EvalAlignment parseEvalAlignment(const std::string& name);  ///< InputError naming the four values
+/// prior given to the model: deployable; a refused frame is uncovered), floor_scale (metric models
+/// only: the floor's scale correction where the guard of floor_scale_guard.h lets it, else the model's
+/// own scale; never uncovered).
+enum class EvalAlignment { kNone, kMedian, kLeastSquares, kFloor, kFloorScale };
+const char* evalAlignmentName(EvalAlignment a);  ///< "none", "median", "lsq", "floor", "floor_scale"
+EvalAlignment parseEvalAlignment(const std::string& name);  ///< InputError naming the five values
+/// The floor modes (kFloor, kFloorScale): they fit the prior's floor.
+inline bool isFloorAlignment(EvalAlignment a) { return a == EvalAlignment::kFloor || a == EvalAlignment::kFloorScale; }
 /// One sentence for reports: what the aligned figures measure.
 std::string evalAlignmentDescription(EvalAlignment a, DepthOutputKind kind);
 
 struct FrameAlignment {
-  bool refused = false;        ///< floor fit refused: the frame's pixels are uncovered (NaN)
+  bool refused = false;        ///< no alignment: the frame's pixels are uncovered (NaN); never for kFloorScale
   DepthAlignment alignment;
-  FloorAlignmentResult floor;  ///< kFloor only
+  FloorAlignmentResult floor;  ///< the floor modes only
+  FloorScaleDecision scale_guard;  ///< kFloorScale only
 };
 
 /// Aligns one frame's raw output (model size, contract output kind) and returns depth at the ground
-/// truth's resolution (metres, NaN invalid). gt is used by the oracle modes only; prior by kFloor.
+/// truth's resolution (metres, NaN invalid). gt is used by the oracle modes only; prior by the floor
+/// modes; guard by kFloorScale.
 cv::Mat alignedDepth(const cv::Mat& raw_model, const ModelGeometry& geometry, const ModelContract& contract,
                      EvalAlignment mode, const cv::Mat& gt, const CameraPose& prior,
-                     const FloorAlignmentOptions& floor_options, FrameAlignment* outcome);
+                     const FloorAlignmentOptions& floor_options, FrameAlignment* outcome,
+                     const FloorScaleGuard& guard = FloorScaleGuard());
 
 /// The floor alignment options for a contract (its depth range), other fields default.
 FloorAlignmentOptions floorOptionsFor(const ModelContract& contract);
@@ -105,6 +113,7 @@ struct DatasetEvalOptions {
   double depth_min_m = 1.0;
   double depth_max_m = 10.0;
   FloorAlignmentOptions floor;       ///< depth range filled from the contract
+  FloorScaleGuard floor_scale_guard; ///< --align floor_scale
   bool progress = false;             ///< progress line on stderr
   std::ostream* log = nullptr;       ///< notes and warnings ("padepth eval: ..."); null: none
 };

@@ -93,12 +93,20 @@ int runEval(const std::vector<std::string>& args) {
               "for others)")
       .option("baseline-data", "DIR", "dataset folder of --baseline-list (default: --data)")
       .flag("no-baseline", "blind models: skip the average-depth-map baseline (no --baseline-list needed)")
-      .option("align", "none|median|lsq|floor",
+      .option("align", "none|median|lsq|floor|floor_scale",
               "alignment of the prediction before scoring: none; median / lsq = per-image oracle alignments "
               "from the ground truth (structure only, not deployable); floor = from the pose prior given to the "
-              "model (a deployment figure; refused frames are uncovered). JSON metrics are then the aligned "
-              "figures, an unaligned copy under 'unaligned'",
+              "model (a deployment figure; refused frames are uncovered); floor_scale = metric models only: the "
+              "floor's scale correction where the fit is strong, else the model's own scale. JSON metrics are "
+              "then the aligned figures, an unaligned copy under 'unaligned'; the floor modes add per-frame "
+              "diagnostics against the ground truth (alignment.diagnostics)",
               "none")
+      .option("floor-band", "B",
+              "floor modes: |ln(aligned / floor depth)| below which a pixel supports the floor (floor_alignment.h)",
+              "0.08")
+      .option("floor-plane-tolerance", "T",
+              "floor modes: relative tolerance of the plane test on the prediction's gradient; 0 turns it off",
+              "0.7")
       .option("threads", "N", "LibTorch intra-op threads (0: one per core)", "0")
       .option("device", "cpu|cuda|cuda:N", "where the model runs (CUDA needs a CUDA LibTorch, see docs/DISTRIBUTED.md)", "cpu")
       .option("batch", "N", "frames per forward pass", "8")
@@ -118,7 +126,10 @@ int runEval(const std::vector<std::string>& args) {
       "Relative models (output kind relative_depth / relative_inverse_depth, scripts/wrap_model.py) need\n"
       "--align: lsq fits scale (depth) or scale and shift in inverse depth per image from the ground truth,\n"
       "median matches medians (and, for inverse depth, mean absolute deviations); both measure structure\n"
-      "only. floor fits the same from the pose prior alone (floor_alignment.h), as the nodelet does.\n\n"
+      "only. floor fits the same from the pose prior alone (floor_alignment.h), as the nodelet does.\n"
+      "Metric models: floor_scale corrects a constant scale error (another camera or domain) from the same\n"
+      "fit, frame by frame, only where it is strong (floor_scale_guard.h); floor_scale on a relative model\n"
+      "is a usage error (exit 2).\n\n"
       "Blind models (pose encoding blind) are compared with the average-depth-map baseline: the per-pixel\n"
       "mean of the training frames' valid depth (--baseline-list, from --baseline-data or --data) at the model's\n"
       "input size, scored on the same test frames like a prediction.\n\n"
@@ -165,6 +176,13 @@ int runEval(const std::vector<std::string>& args) {
   const long long seed = p.integer64("noise-seed");
   if (seed < 0) throw cli::UsageError("--noise-seed must be >= 0");
   run.noise.seed = static_cast<std::uint64_t>(seed);
+  run.floor.inlier_band = p.num("floor-band");
+  if (!(run.floor.inlier_band > 0)) throw cli::UsageError("--floor-band must be > 0 (0.08: an 8 % band)");
+  run.floor.gradient_tolerance = p.num("floor-plane-tolerance");
+  if (!(run.floor.gradient_tolerance >= 0)) throw cli::UsageError("--floor-plane-tolerance must be >= 0 (0: off)");
+  if ((p.isSet("floor-band") || p.isSet("floor-plane-tolerance")) && !isFloorAlignment(run.align)) {
+    throw cli::UsageError("--floor-band and --floor-plane-tolerance tune --align floor or floor_scale; add one");
+  }
   run.batch = p.integer("batch");
   if (p.isSet("depth-range")) {
     try {
