@@ -397,37 +397,4 @@ FloorAlignmentResult alignToFloor(const cv::Mat& raw, const CameraIntrinsics& k,
   return res;
 }
 
-AlignmentFilter::AlignmentFilter(double smoothing_s, double reset_gap_s)
-    : smoothing_s_(smoothing_s), reset_gap_s_(reset_gap_s) {
-  if (!std::isfinite(smoothing_s)) throw InputError("align_smoothing_s must be finite (seconds; 0: no smoothing)");
-}
-
-void AlignmentFilter::setSmoothing(double smoothing_s) {
-  if (!std::isfinite(smoothing_s)) throw InputError("align_smoothing_s must be finite (seconds; 0: no smoothing)");
-  smoothing_s_ = smoothing_s;
-}
-
-DepthAlignment AlignmentFilter::update(const DepthAlignment& fit, double stamp_s) {
-  if (!(fit.scale > 0) || !std::isfinite(fit.scale) || !std::isfinite(fit.shift)) {
-    throw InputError("alignment filter: the fit must have a positive finite scale");
-  }
-  const double dt = stamp_s - last_stamp_;
-  if (!initialised_ || !(dt > 0) || dt > reset_gap_s_ || !(smoothing_s_ > 0)) {
-    log_scale_ = std::log(fit.scale);
-    shift_ = fit.shift;
-    initialised_ = true;
-  } else {
-    const double k = 1.0 - std::exp(-dt / smoothing_s_);
-    log_scale_ += k * (std::log(fit.scale) - log_scale_);
-    shift_ += k * (fit.shift - shift_);
-  }
-  last_stamp_ = stamp_s;
-  return current();
-}
-
-DepthAlignment AlignmentFilter::current() const {
-  if (!initialised_) return identityAlignment();
-  return DepthAlignment{std::exp(log_scale_), shift_};
-}
-
 }  // namespace pose_aware_depth

@@ -1,7 +1,7 @@
 #pragma once
 // Floor-prior alignment: the scale (relative_depth, metric_depth) or the scale and shift in inverse
 // depth (relative_inverse_depth) that put a prediction's floor on the floor plane of the pose prior
-// (pitch, roll, height; CONVENTIONS.md), and a temporal filter of that alignment.
+// (pitch, roll, height; CONVENTIONS.md). Its pooling over time: alignment_filter.h.
 //
 // Geometry. For pixel (u, v), r = K^-1 (u, v, 1) (r_z = 1) and s = g . r with g the prior's gravity
 // (gravityFromPitchRoll). A ray with s > 0 goes down and meets the floor at z-depth h / s, so the
@@ -46,6 +46,7 @@
 
 #include "pose_aware_depth/core/geometry/camera_model.h"
 #include "pose_aware_depth/core/geometry/camera_pose.h"
+#include "pose_aware_depth/core/floor/alignment_filter.h"
 #include "pose_aware_depth/core/outputs/depth_output.h"
 
 namespace pose_aware_depth {
@@ -122,34 +123,5 @@ struct FloorAlignmentResult {
 /// or a non-finite prior; an unusable fit is a refusal (ok = false), not an exception.
 FloorAlignmentResult alignToFloor(const cv::Mat& raw, const CameraIntrinsics& intrinsics, const CameraPose& prior,
                                   DepthOutputKind kind, const FloorAlignmentOptions& options = {});
-
-/// Temporal filter of an alignment: first-order low-pass of ln(scale) (and of the shift, same gain)
-/// with time constant tau = smoothing_s: each accepted fit moves the state by k = 1 - exp(-dt / tau)
-/// of the way, dt = time since the previous fit. A step is followed to 63 % within tau, 95 % within 3
-/// tau; per-frame noise is divided by about sqrt((2 - k) / k) (10 Hz, tau = 1 s: by 4.5). tau <= 0:
-/// no smoothing. The first fit, a dt <= 0 (time went back: a bag restarted) or a gap longer than
-/// reset_gap_s resets the state to the new fit.
-class AlignmentFilter {
- public:
-  explicit AlignmentFilter(double smoothing_s = 1.0, double reset_gap_s = 5.0);
-  /// Feeds a fit at time stamp_s (s) and returns the filtered alignment.
-  DepthAlignment update(const DepthAlignment& fit, double stamp_s);
-  bool initialised() const { return initialised_; }
-  /// The filtered alignment (identity before the first update).
-  DepthAlignment current() const;
-  double lastStamp() const { return last_stamp_; }
-  void reset() { initialised_ = false; }
-  /// A new time constant (s, finite; <= 0: none) from the next update on; the state is kept.
-  void setSmoothing(double smoothing_s);
-  double smoothing() const { return smoothing_s_; }
-
- private:
-  double smoothing_s_;
-  double reset_gap_s_;
-  bool initialised_ = false;
-  double log_scale_ = 0.0;
-  double shift_ = 0.0;
-  double last_stamp_ = 0.0;
-};
 
 }  // namespace pose_aware_depth
