@@ -48,10 +48,22 @@ json floorFrameDiagnostics(const FrameAlignment& fa, EvalAlignment mode, const c
   }
   // The pixels taken for the floor against the true floor, at the model's size.
   const cv::Mat gt_model = depthToModel(gt, geometry, geometry.width, geometry.height);
-  const FloorMaskAgreement a = floorMaskAgreement(f.support_mask, gt_model, geometry.model, truth);
+  cv::Mat floor;
+  const FloorMaskAgreement a = floorMaskAgreement(f.support_mask, gt_model, geometry.model, truth, 0.01, &floor);
   j["floor_mask"] = {{"floor_fraction", a.floor_fraction},
                      {"precision", finiteOrNull(a.precision)},
                      {"recall", finiteOrNull(a.recall)}};
+  if (c.output_kind == DepthOutputKind::kMetricDepth) {
+    // The model's own floor against the rest of its view: median ln(true / predicted depth) on the true
+    // floor and on the other scored pixels (a floor fit is only as good as the first is like the second).
+    std::vector<double> on, off;
+    for (int i = 0; i < static_cast<int>(gt_model.total()); ++i) {
+      const float g = gt_model.at<float>(i), z = raw_model.at<float>(i);
+      if (!(std::isfinite(g) && g >= min_depth_m && g <= max_depth_m && z > 0)) continue;
+      (floor.data[i] ? on : off).push_back(std::log(g / z));
+    }
+    j["model_log_error"] = {{"floor", finiteOrNull(medianOf(on))}, {"elsewhere", finiteOrNull(medianOf(off))}};
+  }
   // The aligned depth against the least-squares oracle's: median ln ratio over the scored pixels.
   DepthAlignment lsq;
   const cv::Mat raw_source = depthToSource(raw_model, geometry);
@@ -80,6 +92,12 @@ void FloorDiagnosticsSummary::add(const json& d) {
     if (!d["floor_mask"]["precision"].is_null()) precision.push_back(d["floor_mask"]["precision"].get<double>());
     if (!d["floor_mask"]["recall"].is_null()) recall.push_back(d["floor_mask"]["recall"].get<double>());
   }
+  if (d.contains("model_log_error")) {
+    if (!d["model_log_error"]["floor"].is_null()) model_floor.push_back(d["model_log_error"]["floor"].get<double>());
+    if (!d["model_log_error"]["elsewhere"].is_null()) {
+      model_elsewhere.push_back(d["model_log_error"]["elsewhere"].get<double>());
+    }
+  }
   if (ok && d.contains("log_ratio_to_lsq") && !d["log_ratio_to_lsq"].is_null()) {
     log_ratio.push_back(d["log_ratio_to_lsq"].get<double>());
   }
@@ -103,6 +121,10 @@ json FloorDiagnosticsSummary::toJson() const {
             {"median_log_ratio_to_lsq", finiteOrNull(medianOf(log_ratio))},
             {"log_ratio_to_lsq_within", {{"0.05", within(0.05)}, {"0.1", within(0.1)}, {"0.2", within(0.2)}}}};
   if (!scale_verdicts.empty()) j["floor_scale"] = scale_verdicts;
+  if (!model_floor.empty() || !model_elsewhere.empty()) {
+    j["median_model_log_error"] = {{"floor", finiteOrNull(medianOf(model_floor))},
+                                   {"elsewhere", finiteOrNull(medianOf(model_elsewhere))}};
+  }
   return j;
 }
 

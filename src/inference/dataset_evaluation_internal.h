@@ -47,8 +47,9 @@ Baseline averageDepthMap(const DatasetReader& reader, const std::vector<std::siz
 // ---- floor diagnostics (dataset_evaluation_floor.cpp) ------------------------------------------------
 
 /// One frame of a floor mode: the fit (kind, support, residual, tilt), the floor_scale verdict, the
-/// support mask against the true floor at the model's size (floor_fraction, precision, recall), and the
-/// median ln(depth / lsq oracle's depth) over the scored pixels [min_depth_m, max_depth_m]. depth: the
+/// support mask against the true floor at the model's size (floor_fraction, precision, recall), the
+/// median ln(depth / lsq oracle's depth) over the scored pixels [min_depth_m, max_depth_m], and for a
+/// metric model its own median ln(true / predicted depth) on the true floor and elsewhere. depth: the
 /// frame's aligned depth at the ground truth's size.
 json floorFrameDiagnostics(const FrameAlignment& fa, EvalAlignment mode, const cv::Mat& raw_model,
                            const ModelGeometry& geometry, const ModelContract& contract, const cv::Mat& gt,
@@ -61,7 +62,7 @@ struct FloorDiagnosticsSummary {
   static constexpr double kFloorInView = 0.02;
   std::map<std::string, std::int64_t> fits, scale_verdicts;
   std::int64_t floor_in_view_frames = 0, accepted_without_floor = 0, refused_with_floor = 0;
-  std::vector<double> precision, recall, log_ratio;
+  std::vector<double> precision, recall, log_ratio, model_floor, model_elsewhere;
   void add(const json& frame_diagnostics);
   json toJson() const;
 };

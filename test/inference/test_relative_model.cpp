@@ -3,7 +3,7 @@
 // from the shipped RGB-only model: it outputs a * (1 / depth) + b (random a > 0 and b per run),
 // normalised per frame to [0, 1] like MiDaS, takes ImageNet-normalised input, and is wrapped as
 // relative_inverse_depth. On a generated uniform test set, `padepth eval --align floor` brings it
-// within 15 % of the metric model's AbsRel; without alignment it is useless.
+// below the metric model's AbsRel on the frames that show a floor; without alignment it is useless.
 #include <cmath>
 #include <iostream>
 #include <random>
@@ -203,64 +203,149 @@ TEST(ModelOutputKinds, WrapModelWritesTheContractAndRefusesBadFlags) {
   EXPECT_NE(nts.output.find("is not a TorchScript file"), std::string::npos) << nts.output;
 }
 
+// The generated uniform test set of the floor tests (36 frames, 160x120) and its frame list.
+struct UniformSet {
+  std::string data, list;
+};
+const UniformSet& uniformSet() {
+  static const UniformSet u = [] {
+    UniformSet s;
+    s.data = scratch("uniform_set");
+    const eval_test::CommandResult r = runPadepth("synth --preset uniform --count 36 --seed 16 --width 160 --height 120 "
+                                                  "--fx 150 --threads 1 --quiet --out " + quote(s.data));
+    if (r.exit_code != 0) throw std::runtime_error(r.output);
+    std::vector<std::int64_t> ids;
+    const DatasetReader reader(s.data);
+    for (const FrameRecord& rec : reader.records()) ids.push_back(rec.id);
+    s.list = scratch("uniform_all.txt");
+    writeFrameList(s.list, ids);
+    return s;
+  }();
+  return u;
+}
+
+json evalOn(const std::string& model, const std::string& name, const std::string& extra) {
+  const UniformSet& u = uniformSet();
+  const std::string out = scratch(name);
+  const eval_test::CommandResult e = runPadepth("eval --model " + quote(model) + " --data " + quote(u.data) +
+                                                " --list " + quote(u.list) + " --json " + quote(out) +
+                                                " --threads 1 --quiet --report " + quote(out + ".md") + " " + extra);
+  if (e.exit_code != 0) throw std::runtime_error(e.output);
+  return readJson(out);
+}
+
 // The acceptance test of the output kinds: a relative inverse-depth model made metric by the floor prior.
 TEST(ModelOutputKinds, FloorAlignmentMakesTheStandInMetric) {
   const RelativeFixture& f = fixture();
-  const std::string data = scratch("uniform_set");
-  eval_test::CommandResult r = runPadepth("synth --preset uniform --count 36 --seed 16 --width 160 --height 120 "
-                                          "--fx 150 --threads 1 --quiet --out " + quote(data));
-  ASSERT_EQ(r.exit_code, 0) << r.output;
-  std::vector<std::int64_t> ids;
-  const DatasetReader reader(data);
-  for (const FrameRecord& rec : reader.records()) ids.push_back(rec.id);
-  const std::string list = scratch("uniform_all.txt");
-  writeFrameList(list, ids);
-  auto eval = [&](const std::string& model, const std::string& name, const std::string& extra) {
-    const std::string out = scratch(name);
-    const eval_test::CommandResult e = runPadepth("eval --model " + quote(model) + " --data " + quote(data) +
-                                                  " --list " + quote(list) + " --json " + quote(out) +
-                                                  " --threads 1 --quiet --report " + quote(out + ".md") + " " + extra);
-    if (e.exit_code != 0) throw std::runtime_error(e.output);
-    return readJson(out);
-  };
-  const json metric = eval(kSource + "/models/default_vanilla.pt", "metric.json", "");
-  const json floor = eval(f.standin, "floor.json", "--align floor");
+  const UniformSet& u = uniformSet();
+  const json metric = evalOn(kSource + "/models/default_vanilla.pt", "metric.json", "");
+  const json floor = evalOn(f.standin, "floor.json", "--align floor");
   const double m = metric["metrics"]["pooled"]["abs_rel"].get<double>();
   const double a = floor["metrics"]["pooled"]["abs_rel"].get<double>();
-  const double u = floor["unaligned"]["metrics"]["pooled"]["abs_rel"].get<double>();
+  const double un = floor["unaligned"]["metrics"]["pooled"]["abs_rel"].get<double>();
   const double coverage = floor["metrics"]["coverage"].get<double>();
+  const json lsq = evalOn(f.standin, "lsq.json", "--align lsq");
+  const double l = lsq["metrics"]["pooled"]["abs_rel"].get<double>();
   std::cout << "stand-in a = " << f.a << ", b = " << f.b << ": metric model AbsRel " << m << ", stand-in floor-aligned "
             << a << " (coverage " << coverage << ", " << floor["alignment"]["frames_refused"] << " frames refused), "
-            << "unaligned " << u << "\n";
-  // Measured with the robot-recipe default_vanilla.pt (0.25-10 m, log): metric model 0.354, stand-in
-  // floor-aligned 0.413 (1.17 x; coverage 0.58: the uniform set's pitch reaches 150 deg, where no floor
-  // is in view and the fit is refused), unaligned 1.05. (The 1-10 m demonstrator it replaced: 0.379,
-  // 0.365, 0.715.) The per-frame [0, 1] normalisation removes a and b, so these figures do not depend
-  // on the draw; the bound leaves room for thread-count rounding.
+            << "lsq oracle " << l << ", unaligned " << un << "\n";
+  // Measured with the robot-recipe default_vanilla.pt (0.25-10 m, log) on these 36 frames: metric model
+  // 0.354, stand-in floor-aligned 0.232 at coverage 0.387 (22 frames refused), lsq oracle 0.152 (1.53x),
+  // unaligned 1.05. The fit before the plane test and the 8 % band gave 0.413 at coverage 0.58: it also
+  // "fitted" frames that show no floor (the set's pitch reaches 150 deg; walls the network bends into a
+  // floor-like gradient passed the band), which the plane test now refuses by design. So the error
+  // fell by 44 % and the coverage with it (docs/FLOOR_ALIGNMENT.md). The per-frame [0, 1]
+  // normalisation removes a and b up to float rounding; margins 0.02 (AbsRel) and 0.04 (coverage: about
+  // one frame's share) leave room for it and for thread-count rounding.
+  EXPECT_NEAR(a, 0.232, 0.02);
+  EXPECT_NEAR(coverage, 0.387, 0.04);
+  // The improvement itself: now better than the metric model it wraps, and within 1.7x the oracle.
+  EXPECT_LT(a, 0.75 * m);
+  EXPECT_LT(a, 1.7 * l);
   EXPECT_EQ(floor["alignment"]["mode"], "floor");
-  EXPECT_LE(a, 1.25 * m);
   // Without alignment the same output is useless: far worse than the metric model (measured 2.9x).
-  EXPECT_GT(u, 1.5 * m);
+  EXPECT_GT(un, 1.5 * m);
   // Refused frames are uncovered, not scored.
-  EXPECT_GT(coverage, 0.45);
   EXPECT_LT(coverage, metric["metrics"]["coverage"].get<double>() + 1e-9);
   const std::string report = eval_test::readText(scratch("floor.json.md"));
   EXPECT_NE(report.find("a deployment figure"), std::string::npos) << report;
   EXPECT_NE(report.find("model without alignment, pooled"), std::string::npos) << report;
+  // The floor diagnostics against the ground truth: per frame and summed up.
+  const json& dg = floor["alignment"]["diagnostics"];
+  EXPECT_EQ(dg["fits"].value("ok", 0), 36 - floor["alignment"]["frames_refused"].get<int>()) << dg.dump();
+  ASSERT_EQ(lsq["frames"].size(), floor["frames"].size());
+  for (std::size_t i = 0; i < floor["frames"].size(); ++i) {
+    const json& fr = floor["frames"][i];
+    const json& d = fr["alignment"]["diagnostics"];
+    ASSERT_TRUE(d.contains("floor_mask")) << d.dump();
+    EXPECT_GE(d["floor_mask"]["floor_fraction"].get<double>(), 0.0);
+    if (d["fit"] == "ok") {
+      // The scale against the oracle's, wherever the oracle itself has one (an inverse-depth lsq fit
+      // with a non-positive scale is refused).
+      const json& oracle = lsq["frames"][i];
+      ASSERT_EQ(oracle["id"], fr["id"]);
+      if (!oracle["alignment"]["refused"].get<bool>()) EXPECT_TRUE(d.contains("log_ratio_to_lsq")) << d.dump();
+      EXPECT_GT(d["support"].get<int>(), 0);
+    } else {
+      EXPECT_TRUE(d.contains("reason")) << d.dump();
+    }
+  }
   // The oracle alignment measures structure only, and says so.
-  const json lsq = eval(f.standin, "lsq.json", "--align lsq");
-  EXPECT_LT(lsq["metrics"]["pooled"]["abs_rel"].get<double>(), u);
+  EXPECT_LT(l, un);
   EXPECT_NE(lsq["alignment"]["description"].get<std::string>().find("structure only"), std::string::npos);
   EXPECT_NE(eval_test::readText(scratch("lsq.json.md")).find("oracle alignment from the ground truth"),
             std::string::npos);
   // Its unaligned copy is the floor run's: the same frames and output without alignment.
   ASSERT_TRUE(lsq.contains("unaligned"));
-  EXPECT_DOUBLE_EQ(lsq["unaligned"]["metrics"]["pooled"]["abs_rel"].get<double>(), u);
+  EXPECT_DOUBLE_EQ(lsq["unaligned"]["metrics"]["pooled"]["abs_rel"].get<double>(), un);
   // A bad --align value is a usage error.
-  r = runPadepth("eval --model " + quote(f.standin) + " --data " + quote(data) + " --list " + quote(list) +
-                 " --json " + quote(scratch("x.json")) + " --align guess");
+  eval_test::CommandResult r = runPadepth("eval --model " + quote(f.standin) + " --data " + quote(u.data) + " --list " +
+                                          quote(u.list) + " --json " + quote(scratch("x.json")) + " --align guess");
   EXPECT_EQ(r.exit_code, 2) << r.output;
-  EXPECT_NE(r.output.find("none, median, lsq, floor"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("none, median, lsq, floor, floor_scale"), std::string::npos) << r.output;
+}
+
+// floor_scale: metric models only (a usage error naming the kinds for a relative one); on a metric
+// model it never uncovers a frame and stays near the model's own figure on its own kind of data.
+TEST(ModelOutputKinds, FloorScaleIsForMetricModels) {
+  const RelativeFixture& f = fixture();
+  const UniformSet& u = uniformSet();
+  eval_test::CommandResult r = runPadepth("eval --model " + quote(f.standin) + " --data " + quote(u.data) + " --list " +
+                                          quote(u.list) + " --json " + quote(scratch("fs_rel.json")) +
+                                          " --align floor_scale --quiet");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("metric_depth models only"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("relative_depth, relative_inverse_depth"), std::string::npos) << r.output;
+  r = runPadepth("eval --model " + quote(kSource + "/models/default_vanilla.pt") + " --data " + quote(u.data) +
+                 " --list " + quote(u.list) + " --json " + quote(scratch("fs_band.json")) + " --floor-band 0.1");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("tune --align floor"), std::string::npos) << r.output;
+  const json fs = evalOn(kSource + "/models/default_vanilla.pt", "fs.json", "--align floor_scale");
+  const double a = fs["metrics"]["pooled"]["abs_rel"].get<double>();
+  const double un = fs["unaligned"]["metrics"]["pooled"]["abs_rel"].get<double>();
+  const json& verdicts = fs["alignment"]["diagnostics"]["floor_scale"];
+  std::cout << "default_vanilla with floor_scale: AbsRel " << a << ", unaligned " << un << ", " << verdicts.dump() << "\n";
+  EXPECT_EQ(fs["alignment"]["frames_refused"], 0);
+  EXPECT_DOUBLE_EQ(fs["metrics"]["coverage"].get<double>(), fs["unaligned"]["metrics"]["coverage"].get<double>());
+  int applied = verdicts.value("applied", 0), total = 0;
+  for (const auto& kv : verdicts.items()) total += kv.value().get<int>();
+  EXPECT_EQ(total, 36);
+  // Measured on these 36 frames (the model is deterministic): AbsRel 0.3493 against 0.3542 unaligned
+  // (-1.4 %), the correction applied on 3 frames (28 fits refused, 4 weak, 1 out of range). The target:
+  // not worse than unaligned by more than 2 %; margins: 0.005 on AbsRel, 2 frames.
+  EXPECT_NEAR(a, 0.3493, 0.005);
+  EXPECT_LE(a, 1.02 * un);
+  EXPECT_NEAR(applied, 3, 2);
+  // The model's own floor against the rest of its view (docs/FLOOR_ALIGNMENT.md, diagnosis point 2).
+  ASSERT_TRUE(fs["alignment"]["diagnostics"].contains("median_model_log_error"));
+  for (const json& fr : fs["frames"]) {
+    const json& d = fr["alignment"]["diagnostics"];
+    EXPECT_TRUE(d.contains("model_log_error")) << d.dump();
+    if (d["floor_scale"] != "applied") {
+      EXPECT_DOUBLE_EQ(fr["alignment"]["scale"].get<double>(), 1.0) << d.dump();
+      EXPECT_TRUE(d.contains("floor_scale_reason")) << d.dump();
+    }
+  }
 }
 
 }  // namespace

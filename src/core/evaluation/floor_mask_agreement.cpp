@@ -10,7 +10,7 @@
 namespace pose_aware_depth {
 
 FloorMaskAgreement floorMaskAgreement(const cv::Mat& mask, const cv::Mat& gt, const CameraIntrinsics& k,
-                                      const CameraPose& truth, double tolerance) {
+                                      const CameraPose& truth, double tolerance, cv::Mat* floor_out) {
   if (gt.type() != CV_32FC1 || gt.cols != k.width || gt.rows != k.height) {
     throw InputError("floor mask agreement: the ground truth must be a 32-bit float map at the intrinsics' size");
   }
@@ -22,6 +22,7 @@ FloorMaskAgreement floorMaskAgreement(const cv::Mat& mask, const cv::Mat& gt, co
   }
   const Eigen::Vector3d g = gravityFromPitchRoll(truth.pitch, truth.roll);
   FloorMaskAgreement a;
+  if (floor_out) *floor_out = cv::Mat::zeros(gt.size(), CV_8UC1);
   for (int v = 0; v < gt.rows; ++v) {
     const float* z = gt.ptr<float>(v);
     const unsigned char* m = mask.empty() ? nullptr : mask.ptr<unsigned char>(v);
@@ -34,6 +35,7 @@ FloorMaskAgreement floorMaskAgreement(const cv::Mat& mask, const cv::Mat& gt, co
                          std::abs(std::log(z[u] * s / truth.height)) < tolerance;
       a.floor_pixels += floor;
       a.both += floor && taken;
+      if (floor_out && floor) floor_out->at<unsigned char>(v, u) = 1;
     }
   }
   const double nan = std::numeric_limits<double>::quiet_NaN();

@@ -25,9 +25,10 @@ struct FloorMaskAgreement {
 };
 
 /// mask: CV_8UC1 (non-zero = taken for floor), may be empty (no pixel taken); gt: CV_32FC1 z-depth, m
-/// (NaN invalid), at `intrinsics`' size, the size of a non-empty mask. Throws InputError for wrong types
-/// or sizes, a non-finite pose or a tolerance <= 0.
+/// (NaN invalid), at `intrinsics`' size, the size of a non-empty mask. floor (optional): set to the
+/// true floor, CV_8UC1, 1 on floor pixels. Throws InputError for wrong types or sizes, a non-finite
+/// pose or a tolerance <= 0.
 FloorMaskAgreement floorMaskAgreement(const cv::Mat& mask, const cv::Mat& gt, const CameraIntrinsics& intrinsics,
-                                      const CameraPose& truth, double tolerance = 0.01);
+                                      const CameraPose& truth, double tolerance = 0.01, cv::Mat* floor = nullptr);
 
 }  // namespace pose_aware_depth
