@@ -18,8 +18,9 @@ fixed_pitch_deg: 90.0       # deg, [0, 180]: 90 = looking at the horizon
 fixed_roll_deg: 0.0         # deg
 fixed_height_m: 1.5         # m above the floor
 ceiling_height: 0.0         # m; <= 0: the model's contract (3.0 m for our models)
-align: auto                 # auto (floor for relative models, none for metric) | none | floor
-align_smoothing_s: 1.0      # s; time constant of the alignment filter (0: none)
+align: auto                 # auto (floor for relative models, none for metric) | none | floor | floor_scale
+align_smoothing_s: 1.0      # s; time constant of the alignment's pooling over time (0: none)
+align_pooling: lowpass      # lowpass | median (a robust estimate over the last 3 align_smoothing_s)
 align_ceiling_height: 0.0   # m; real ceiling height for the alignment; <= 0: floor only
 pose_check: false           # self-check of the pose prior against the predicted floor (~pose_check);
                             # off: the shipped demonstrator models' floors are too coarse for it

@@ -31,13 +31,15 @@ json alignmentInfo(FramePipeline& pipe, EvalAlignment oracle) {
             {"output_kind", depthOutputKindName(kind)}};
   }
   if (!pipe.aligning()) return json();
-  return {{"mode", "floor"},
-          {"description", evalAlignmentDescription(EvalAlignment::kFloor, kind) +
-                              "; as the nodelet aligns: the log-scale filter with time constant align_smoothing_s = " +
-                              std::to_string(pipe.config().align_smoothing_s) +
-                              " s, and a refused frame borrows the filtered alignment of a recent one"},
+  const bool floor_scale = pipe.config().align == "floor_scale";
+  return {{"mode", floor_scale ? "floor_scale" : "floor"},
+          {"description", evalAlignmentDescription(floor_scale ? EvalAlignment::kFloorScale : EvalAlignment::kFloor, kind) +
+                              "; as the nodelet aligns: pooled over time (align_pooling " + pipe.config().align_pooling +
+                              ", align_smoothing_s = " + std::to_string(pipe.config().align_smoothing_s) +
+                              " s), and a refused frame borrows the pooled alignment of a recent one"},
           {"oracle", false},
           {"output_kind", depthOutputKindName(kind)},
+          {"align_pooling", pipe.config().align_pooling},
           {"align_smoothing_s", pipe.config().align_smoothing_s}};
 }
 
@@ -50,7 +52,9 @@ json contractInfo(const DepthPredictor& p, const FramePipeline& pipe, EvalAlignm
           {"ceiling_m", pipe.ceiling()},
           {"ceiling_overridden", pipe.ceilingOverridden()},
           {"output_kind", depthOutputKindName(c.output_kind)},
-          {"align", oracle != EvalAlignment::kNone ? evalAlignmentName(oracle) : pipe.aligning() ? "floor" : "none"},
+          {"align", oracle != EvalAlignment::kNone ? evalAlignmentName(oracle)
+                    : pipe.aligning()                ? pipe.config().align == "floor_scale" ? "floor_scale" : "floor"
+                                                     : "none"},
           {"align_smoothing_s", pipe.config().align_smoothing_s},
           {"training", c.document.contains("training") ? c.document["training"] : json()}};
 }
@@ -120,7 +124,15 @@ void BagEvalRun::loadModels() {
       cfg.align = "none";
       cfg.allow_unaligned_relative = true;
     }
-    pipes.emplace_back(new FramePipeline(cfg));
+    try {
+      pipes.emplace_back(new FramePipeline(cfg));
+    } catch (const InputError& e) {
+      // A mode the model's output kind cannot take is a usage error of the verb, not a bad model.
+      if (cfg.align == "floor_scale" && std::string(e.what()).find("floor_scale") != std::string::npos) {
+        throw EvalOptionsError(e.what());
+      }
+      throw;
+    }
     labels.push_back(modelLabel(path, labels));
     result.scores.emplace_back(new ModelScore(labels.back(), path, o.depth_min_m, o.depth_max_m));
     result.scores.back()->info() = contractInfo(pipes.back()->predictor(), *pipes.back(), o.oracle);
@@ -160,6 +172,20 @@ void BagEvalRun::finish(Clock::time_point t_start) {
       }
       s.alignment()["median_scale"] = median_scale;
       s.alignment()["frames_refused"] = outcome[i].count("alignment_refused") ? outcome[i]["alignment_refused"] : 0;
+      // Stability: |ln(scale used) change| between consecutive scored frames that both had one.
+      std::vector<double> steps;
+      const std::vector<double>& ls = align_steps[i];
+      for (std::size_t k = 1; k < ls.size(); ++k) {
+        if (std::isfinite(ls[k]) && std::isfinite(ls[k - 1])) steps.push_back(std::abs(ls[k] - ls[k - 1]));
+      }
+      json step_median, step_p90;
+      if (!steps.empty()) {
+        std::sort(steps.begin(), steps.end());
+        step_median = steps[steps.size() / 2];
+        step_p90 = steps[std::min(steps.size() - 1, steps.size() * 9 / 10)];
+      }
+      s.alignment()["frame_to_frame_abs_dlog_scale"] = {{"median", step_median}, {"p90", step_p90},
+                                                       {"pairs", steps.size()}};
     }
     s.counts()["predict_ms_mean"] = predicted[i] > 0 ? json(predict_ms[i] / predicted[i]) : json();
     if (pipes[i]->needsImu()) {

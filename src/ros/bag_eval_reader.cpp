@@ -120,6 +120,7 @@ void BagEvalRun::streamBag() {
   predict_ms.assign(pipes.size(), 0.0);
   predicted.assign(pipes.size(), 0);
   align_scales.assign(pipes.size(), {});
+  align_steps.assign(pipes.size(), {});
   std::vector<std::string> stream_topics = {t.image, t.info, t.gt};
   if (have_tf) stream_topics.push_back(t.tf);
   if (need_imu || (out && o.write_bag_inputs)) {

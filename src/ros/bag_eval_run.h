@@ -162,6 +162,7 @@ struct BagEvalRun {
   std::vector<double> predict_ms;
   std::vector<std::int64_t> predicted;
   std::vector<std::vector<double>> align_scales;  // per model, of the aligned scored frames
+  std::vector<std::vector<double>> align_steps;   // per model, ln(scale used) of every scored frame (NaN: none)
   bool stop = false;
 };
 

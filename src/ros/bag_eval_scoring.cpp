@@ -199,9 +199,15 @@ void BagEvalRun::processFrame(const ros::Time& stamp, const sensor_msgs::ImageCo
       score.addFrame(gt->header.stamp.toSec(), r.depth, gt_m, truth, prior);
       const cv::Mat plain = alignedDepth(r.model_raw, r.geometry, contract, EvalAlignment::kNone, gt_m,
                                          CameraPose(), FloorAlignmentOptions(), nullptr);
-      const bool refused = !r.align.fitted && !r.align.held;
+      // floor_scale never uncovers a frame: without a strong fit it keeps the model's own scale.
+      const bool kept = !r.align.fitted && !r.align.held && !r.align.floor_scale.empty();
+      const bool refused = !r.align.fitted && !r.align.held && !kept;
       json aj = {{"refused", refused}, {"fitted", r.align.fitted}, {"held", r.align.held},
-                 {"support", r.align.support}, {"candidates", r.align.candidates}};
+                 {"fit", r.align.fit}, {"support", r.align.support}, {"band_support", r.align.band_support},
+                 {"candidates", r.align.candidates}};
+      if (!r.align.floor_scale.empty()) aj["floor_scale"] = r.align.floor_scale;
+      if (kept) ++outcome[i]["alignment_kept_model_scale"];
+      if (!r.align.fit.empty()) ++outcome[i]["alignment_fit_" + r.align.fit];
       if (refused) {
         ++outcome[i]["alignment_refused"];
       } else {
@@ -209,6 +215,7 @@ void BagEvalRun::processFrame(const ros::Time& stamp, const sensor_msgs::ImageCo
         aj["shift"] = r.align.shift;
         align_scales[i].push_back(r.align.scale);
       }
+      align_steps[i].push_back(std::isfinite(r.align.scale) ? std::log(r.align.scale) : std::nan(""));
       if (r.align.held) ++outcome[i]["alignment_held"];
       if (std::isfinite(r.align.frame_scale)) aj["frame_scale"] = r.align.frame_scale;
       if (!r.align.reason.empty()) aj["reason"] = r.align.reason;

@@ -71,6 +71,9 @@ void DepthNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
   if (pipeline_ && pipeline_->aligning()) {
     stat.add("align", pipeline_->align());
     stat.add("align_smoothing_s", pipeline_->alignSmoothing());
+    stat.add("align_pooling", pipeline_->config().align_pooling);
+    stat.add("align_fit", s.align.fit);
+    if (!s.align.floor_scale.empty()) stat.add("align_floor_scale", s.align.floor_scale);
     stat.add("align_scale", s.align.scale);
     stat.add("align_shift", s.align.shift);
     stat.add("align_frame_scale", s.align.frame_scale);

@@ -41,6 +41,7 @@ bool DepthNodelet::readParameters(FramePipelineConfig* c) {
   c->ceiling_m = ceiling > 0.0 ? ceiling : std::numeric_limits<double>::quiet_NaN();
   pnh.param<std::string>("align", c->align, "auto");
   pnh.param("align_smoothing_s", c->align_smoothing_s, 1.0);
+  pnh.param<std::string>("align_pooling", c->align_pooling, c->align_pooling);
   pnh.param("align_ceiling_height", c->align_ceiling_m, 0.0);
   pnh.param("min_confidence", c->min_confidence, 0.0);
   pnh.param("confidence_flip", c->confidence_flip, false);

@@ -135,7 +135,10 @@ void DepthNodelet::processFrame(const Frame& f) {
   }
   if (r.align.active && !r.align.fitted) {
     warnInput("align_refused", image_topic_,
-              "floor alignment refused" + std::string(r.align.held ? " (recent alignment reused)" : " (depth published as NaN)") +
+              "floor alignment refused" +
+                  std::string(r.align.held                  ? " (recent alignment reused)"
+                              : !r.align.floor_scale.empty() ? " (the model's own scale kept)"
+                                                             : " (depth published as NaN)") +
                   ": " + r.align.reason,
               "point the camera so that it sees some floor, and check the pose prior (pitch, roll, height)");
   }

@@ -62,26 +62,15 @@ FramePipeline::FramePipeline(const FramePipelineConfig& config) : config_(config
   predictor_.reset(new DepthPredictor(config_.model_path, config_.ceiling_m, config_.device));
   ceiling_m_ = predictor_->ceiling();
   ceiling_override_ = usesPose() && ceiling_m_ != predictor_->contract().ceiling_m;
-  const ModelContract& contract = predictor_->contract();
-  if (config_.align == "floor") {
-    aligning_ = true;
-  } else if (config_.align == "auto" || config_.align.empty()) {
-    aligning_ = contract.isRelative();
-  } else if (config_.align == "none") {
-    if (contract.isRelative() && !config_.allow_unaligned_relative) {
-      throw InputError("model '" + config_.model_path + "' outputs " + depthOutputKindName(contract.output_kind) +
-                       " (no metric scale): align none cannot give metres; use align auto or floor with a pose "
-                       "source (imu, tf, fixed or predicted) for its floor prior");
-    }
-  } else {
-    throw InputError("align '" + config_.align + "' is not one of auto, none, floor");
-  }
+  aligning_ = alignOn(config_.align, true);
+  floor_scale_ = config_.align == "floor_scale";
   if (!std::isfinite(config_.align_smoothing_s) || config_.align_smoothing_s < 0) {
     throw InputError("align_smoothing_s must be >= 0 s (0: no smoothing), got " +
                      std::to_string(config_.align_smoothing_s));
   }
   prior_at_start_ = aligning_;
-  align_filter_.reset(new AlignmentFilter(config_.align_smoothing_s));
+  align_filter_.reset(
+      new AlignmentFilter(config_.align_smoothing_s, 5.0, parseAlignmentPooling(config_.align_pooling)));
   if (config_.pose_check) {
     PoseCheckOptions o = config_.pose_check_options;
     const PosePolicy& p = config_.pose;
@@ -126,6 +115,30 @@ FramePipeline::FramePipeline(const FramePipelineConfig& config) : config_(config
 
 FramePipeline::~FramePipeline() = default;
 
+bool FramePipeline::alignOn(const std::string& align, bool at_start) const {
+  const ModelContract& c = predictor_->contract();
+  const std::string kind = depthOutputKindName(c.output_kind);
+  if (align == "floor") return true;
+  if (align == "auto" || align.empty()) return c.isRelative();
+  if (align == "floor_scale") {
+    if (c.isRelative()) {
+      throw InputError("align floor_scale corrects the scale of metric_depth models only; model '" +
+                       config_.model_path + "' outputs " + kind +
+                       ": use align auto or floor (relative_depth, relative_inverse_depth)");
+    }
+    return true;
+  }
+  if (align == "none") {
+    if (c.isRelative() && !(at_start && config_.allow_unaligned_relative)) {
+      throw InputError("model '" + config_.model_path + "' outputs " + kind +
+                       " (no metric scale): align none cannot give metres; use align auto or floor with a pose "
+                       "source (imu, tf, fixed or predicted) for its floor prior");
+    }
+    return false;
+  }
+  throw InputError("align '" + align + "' is not one of auto, none, floor, floor_scale");
+}
+
 void FramePipeline::alignToPrior(DepthPrediction* pred, const CameraPose& prior, double stamp_s,
                                  FrameAlignmentInfo* info) {
   const ModelContract& c = predictor_->contract();
@@ -133,26 +146,42 @@ void FramePipeline::alignToPrior(DepthPrediction* pred, const CameraPose& prior,
   o.min_depth_m = c.depth_min_m;
   o.max_depth_m = c.depth_max_m;
   o.ceiling_height_m = config_.align_ceiling_m;
-  const FloorAlignmentResult fit = alignToFloor(pred->model_raw, pred->model_intrinsics, prior, c.output_kind, o);
+  o.keep_support_mask = keep_support_mask_;
+  FloorAlignmentResult fit = alignToFloor(pred->model_raw, pred->model_intrinsics, prior, c.output_kind, o);
   info->active = true;
   info->support = fit.support;
+  info->band_support = fit.band_support;
   info->candidates = fit.candidates;
+  info->fit = fit.ok ? "ok" : floorRefusalName(fit.refusal);
+  info->support_mask = fit.support_mask;
+  // floor_scale: a weak fit is not evidence (the guard), and without recent evidence the frame keeps
+  // the model's own scale instead of going NaN.
+  bool accepted = fit.ok;
+  std::string reason = fit.reason;
+  if (floor_scale_) {
+    const FloorScaleDecision d =
+        decideFloorScale(fit, static_cast<int>(pred->model_raw.total()), config_.floor_scale_guard);
+    info->floor_scale = floorScaleVerdictName(d.verdict);
+    accepted = d.applied;
+    reason = d.reason;
+  }
   DepthAlignment use;
-  if (fit.ok) {
+  if (accepted) {
     info->fitted = true;
     info->frame_scale = fit.alignment.scale;
     info->residual_m = fit.residual_m;
-    use = align_filter_->update(fit.alignment, stamp_s);
+    use = align_filter_->update(fit.alignment, stamp_s, std::max(1, fit.support));
   } else {
-    info->reason = fit.reason;
-    // A refused frame may borrow a recent filtered alignment (the scene cannot have changed much in a
-    // time constant); otherwise it has no scale it can stand behind and is published as NaN.
+    info->reason = reason;
+    // A refused frame may borrow a recent pooled alignment (the scene cannot have changed much in a
+    // time constant); otherwise it has no scale it can stand behind and is published as NaN (floor), or
+    // keeps the model's own scale (floor_scale).
     const double hold_s = std::max(0.5, 2.0 * config_.align_smoothing_s);
     const double age = stamp_s - align_filter_->lastStamp();
     if (align_filter_->initialised() && age >= 0 && age <= hold_s) {
       info->held = true;
       use = align_filter_->current();
-    } else {
+    } else if (!floor_scale_) {
       pred->depth.setTo(std::numeric_limits<float>::quiet_NaN());
       pred->model_depth.setTo(std::numeric_limits<float>::quiet_NaN());
       info->scale = std::numeric_limits<double>::quiet_NaN();
@@ -219,21 +248,10 @@ void FramePipeline::setAlignSmoothing(double smoothing_s) {
 }
 
 void FramePipeline::setAlign(const std::string& align) {
-  const bool relative = predictor_->contract().isRelative();
-  bool on = false;
-  if (align == "floor") on = true;
-  else if (align == "auto" || align.empty()) on = relative;
-  else if (align == "none") {
-    if (relative) {
-      throw InputError("align none: model '" + config_.model_path + "' outputs " +
-                       depthOutputKindName(predictor_->contract().output_kind) + " and needs the floor alignment");
-    }
-  } else {
-    throw InputError("align '" + align + "' is not one of auto, none, floor");
-  }
+  const bool on = alignOn(align, false);
   if (on && !needsPrior()) {
-    throw InputError("align floor needs the pose prior, which this RGB-only model was started without; set align "
-                     "floor at start (parameter align)");
+    throw InputError("align " + align + " needs the pose prior, which this RGB-only model was started without; set "
+                     "align at start (parameter align)");
   }
   std::lock_guard<std::mutex> lock(tunables_mutex_);
   align_pending_ = align.empty() ? "auto" : align;
@@ -315,9 +333,12 @@ FrameResult FramePipeline::process(const FrameInput& in, const TfLookup* tf, boo
       if (pose_check_) pose_check_->reset();  // the window must not mix two priors
     }
     if (!align_pending_.empty()) {
-      const bool on = align_pending_ == "floor" || (align_pending_ == "auto" && predictor_->contract().isRelative());
-      if (on && !aligning_) align_filter_->reset();  // start from this frame's fit
+      const bool on = alignOn(align_pending_, false);
+      const bool floor_scale = align_pending_ == "floor_scale";
+      // Start from this frame's fit: a scale and shift of one mode mean nothing in the other.
+      if ((on && !aligning_) || floor_scale != floor_scale_) align_filter_->reset();
       aligning_ = on;
+      floor_scale_ = floor_scale;
       config_.align = align_pending_;
       align_pending_.clear();
     }

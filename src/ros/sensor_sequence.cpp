@@ -67,6 +67,11 @@ SensorSequence::SensorSequence(const SequenceBagParams& params) : params_(params
   TrajectoryParams tp = trajectoryParamsForPreset(params_.preset);
   tp.duration_s = params_.seconds;
   impl_->trajectory.reset(new Trajectory(impl_->scene, tp, params_.seed));
+  if (params_.still) {
+    const TrajectoryState s0 = impl_->trajectory->at(0.0);
+    impl_->trajectory.reset(
+        new Trajectory(Trajectory::stationary(s0.position, s0.yaw, s0.pitch, s0.roll, params_.seconds)));
+  }
 
   // The IMU simulation's mounting comes from the same transforms that go into /tf_static.
   const Eigen::Isometry3d T_opt_imu = cameraLinkFromOptical().inverse() * cameraLinkFromImu();

@@ -188,11 +188,13 @@ SequenceBagSummary writeSequenceBag(const SequenceBagParams& params, const std::
                    "every frame of the sequence bag " + fs::path(out_path).filename().string());
     std::ostringstream id;
     id << "synth-bag-" << params.preset << "-seed" << params.seed << "-scene" << params.scene_id;
+    if (params.still) id << "-still";
     const nlohmann::json meta = {
         {"format_version", kDatasetFormatVersion},
         {"dataset_id", id.str()},
         {"generator", "padepth synth-bag"},
         {"preset", params.preset},
+        {"still", params.still},
         {"seed", params.seed},
         {"scene_id", params.scene_id},
         {"bag", fs::absolute(out_path, ec).lexically_normal().string()},

@@ -141,7 +141,7 @@ void applyPipelineParameters(const std::map<std::string, YamlValue>& values, con
                                       "max_pose_age", "on_stale_pose", "output_resolution", "imu_use_orientation",
                                       "imu_time_constant", "imu_accel_gate_sigma", "imu_gravity", "imu_history",
                                       "imu_max_gap", "pose_model_path", "model_path", "tf_timeout", "imu_wait",
-                                      "align", "align_smoothing_s", "align_ceiling_height", "device"};
+                                      "align", "align_smoothing_s", "align_pooling", "align_ceiling_height", "device"};
   for (const auto& kv : values) {
     bool used = false;
     for (const char* k : kUsed) used = used || kv.first == k;
@@ -190,6 +190,7 @@ void applyPipelineParameters(const std::map<std::string, YamlValue>& values, con
   number("imu_max_gap", &c->imu.max_gap_s);
   text("align", &c->align);
   number("align_smoothing_s", &c->align_smoothing_s);
+  text("align_pooling", &c->align_pooling);
   number("align_ceiling_height", &c->align_ceiling_m);
 }
 

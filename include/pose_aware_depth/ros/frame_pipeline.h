@@ -30,6 +30,7 @@
 #include "pose_aware_depth/core/geometry/imu_gravity_estimator.h"
 #include "pose_aware_depth/core/outputs/depth_confidence.h"
 #include "pose_aware_depth/core/floor/floor_alignment.h"
+#include "pose_aware_depth/core/floor/floor_scale_guard.h"
 #include "pose_aware_depth/core/floor/pose_self_check.h"
 #include "pose_aware_depth/inference/depth_predictor.h"
 #include "pose_aware_depth/ros/tf_lookup.h"
@@ -83,10 +84,14 @@ struct FramePipelineConfig {
   double ceiling_m = std::numeric_limits<double>::quiet_NaN();
   OutputResolution output_resolution = OutputResolution::kInput;
   /// Floor alignment (floor_alignment.h) of the prediction to the pose prior's floor: "auto" (floor
-  /// for relative models, none for metric ones), "none", "floor". A relative model with "none" is
-  /// refused (its output has no metric scale).
+  /// for relative models, none for metric ones), "none", "floor", "floor_scale" (metric models only:
+  /// the floor's scale correction where floor_scale_guard accepts the fit; weak frames hold a recent
+  /// pooled correction or keep the model's own scale). A relative model with "none" or "floor_scale"
+  /// is refused.
   std::string align = "auto";
-  double align_smoothing_s = 1.0;  ///< time constant of the log-scale filter, s (0: none)
+  double align_smoothing_s = 1.0;  ///< time constant of the alignment's pooling, s (0: none)
+  std::string align_pooling = "lowpass";  ///< "lowpass" or "median" (alignment_filter.h)
+  FloorScaleGuard floor_scale_guard;      ///< align floor_scale
   /// Real ceiling height above the floor, m, for aligning on ceiling pixels too; <= 0: floor only.
   double align_ceiling_m = 0.0;
   /// Offline scoring only (`padepth bag-eval --align median|lsq`): accept align "none" for a relative
@@ -165,7 +170,11 @@ struct FrameAlignmentInfo {
   double shift = 0.0;
   double frame_scale = std::numeric_limits<double>::quiet_NaN();  ///< this frame's own fit
   int support = 0;         ///< supporting floor pixels of this frame's fit
+  int band_support = 0;    ///< pixels within the fit's band, plane test or not
   int candidates = 0;
+  std::string fit;         ///< "ok" or the refusal kind (floorRefusalName)
+  std::string floor_scale; ///< align floor_scale: the guard's verdict (floorScaleVerdictName)
+  cv::Mat support_mask;    ///< CV_8UC1 at the model's size when the pipeline keeps it (confidence)
   double residual_m = std::numeric_limits<double>::quiet_NaN();
   std::string reason;      ///< why the fit was refused
 };
@@ -324,6 +333,9 @@ class FramePipeline {
 
  private:
   void alignToPrior(DepthPrediction* pred, const CameraPose& prior, double stamp_s, FrameAlignmentInfo* info);
+  /// Whether `align` turns the floor alignment on for this model; InputError for an unknown value or
+  /// one the model's output kind cannot take.
+  bool alignOn(const std::string& align, bool at_start) const;
   void checkPose(const DepthPrediction& pred, const CameraPose& prior, double stamp_s, FrameResult* r);
   void addConfidence(const FrameInput& in, const DepthPrediction& pred, const CameraPose* prior,
                      const DepthAlignment* alignment, FrameResult* r);
@@ -341,6 +353,8 @@ class FramePipeline {
   double ceiling_m_ = 3.0;
   bool ceiling_override_ = false;
   std::atomic<bool> aligning_{false};
+  bool floor_scale_ = false;       // align floor_scale (worker thread only, like config_.align)
+  bool keep_support_mask_ = false; // the confidence's floor-residual factor wants the fit's support
   bool prior_at_start_ = false;  // aligning at construction: the prior is looked up for good
   std::string align_pending_;    // non-empty: a new align for the next frame (under tunables_mutex_)
   std::unique_ptr<AlignmentFilter> align_filter_;

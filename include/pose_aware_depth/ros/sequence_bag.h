@@ -56,6 +56,9 @@ constexpr const char* kImuFrame = "imu_link";
 struct SequenceBagParams {
   std::string preset = "interiornet";  ///< trajectory preset: interiornet | scannet (trajectory.h)
   double seconds = 20.0;               ///< trajectory length, s
+  /// The camera stands still for the whole sequence at the planned trajectory's start (position, yaw,
+  /// pitch, roll): a static stretch, where only the sensor noise changes from frame to frame.
+  bool still = false;
   double rate_hz = 15.0;               ///< colour / ground-truth frame rate
   std::uint64_t seed = 0;              ///< scene (makeScene(seed, scene_id)), trajectory and IMU noise
   int scene_id = 0;

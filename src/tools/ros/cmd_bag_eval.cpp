@@ -48,15 +48,19 @@ int runBagEval(const std::vector<std::string>& raw_args) {
               "", true)
       .option("report", "DIR", "output folder (created): metrics.json, report.md, breakdown.png", "", true);
   bag_flags::addPoseFlags(p, /*with_pose_model=*/true);
-  p.option("align", "auto|none|median|lsq|floor",
+  p.option("align", "auto|none|median|lsq|floor|floor_scale",
            "alignment of the predictions before scoring. floor: to the pose prior's floor, as the nodelet does "
-           "it (with its temporal filter; no ground truth: a deployment figure); auto = floor for relative "
+           "it (pooled over time; no ground truth: a deployment figure); floor_scale: metric models only, the "
+           "floor's guarded scale correction, as the nodelet's align floor_scale; auto = floor for relative "
            "models, none for metric ones; median / lsq = per-image oracle alignments from the ground truth "
            "(median scaling; least squares: scale in depth, or scale and shift in disparity for inverse-depth "
            "models) that measure structure error only, as in `padepth eval`. When aligning, metrics.json's "
            "models[i].metrics are the aligned figures and models[i].unaligned.metrics the same frames without "
            "alignment (default: the config's align, else auto)");
-  p.option("align-smoothing-s", "S", "time constant of the alignment filter, s (default: the config's, else 1)");
+  p.option("align-smoothing-s", "S", "time constant of the alignment's pooling, s (default: the config's, else 1)");
+  p.option("align-pooling", "lowpass|median",
+           "pooling of the per-frame fits over time (core/floor/alignment_filter.h; default: the config's, else "
+           "lowpass)");
   bag_flags::addTopicFlags(
       p, "ground-truth depth (32FC1 m, NaN invalid; 16UC1 mm; or CompressedImage compressedDepth), registered to "
          "the colour image");
@@ -109,10 +113,18 @@ int runBagEval(const std::vector<std::string>& raw_args) {
     const std::string a = p.str("align");
     if (a == "median" || a == "lsq") {
       o.oracle = parseEvalAlignment(a);
-    } else if (a == "auto" || a == "none" || a == "floor") {
+    } else if (a == "auto" || a == "none" || a == "floor" || a == "floor_scale") {
       c.align = a;
     } else {
-      throw cli::UsageError("--align must be auto, none, median, lsq or floor, got '" + a + "'");
+      throw cli::UsageError("--align must be auto, none, median, lsq, floor or floor_scale, got '" + a + "'");
+    }
+  }
+  if (p.isSet("align-pooling")) {
+    c.align_pooling = p.str("align-pooling");
+    try {
+      parseAlignmentPooling(c.align_pooling);
+    } catch (const InputError& e) {
+      throw cli::UsageError(std::string("--align-pooling: ") + e.what());
     }
   }
   if (p.isSet("align-smoothing-s")) {
@@ -167,7 +179,12 @@ int runBagEval(const std::vector<std::string>& raw_args) {
     }
   }
 
-  BagEvalResult r = evaluateBag(o);
+  BagEvalResult r;
+  try {
+    r = evaluateBag(o);
+  } catch (const EvalOptionsError& e) {
+    throw cli::UsageError(e.what());
+  }
   if (!quiet) {
     std::fprintf(stderr, "%sbag-eval: done, %lld frames processed, %lld scored\n", tty ? "\r" : "",
                  static_cast<long long>(r.frames_processed), static_cast<long long>(r.frames_scored));

@@ -42,6 +42,8 @@ int runSynthBag(const std::vector<std::string>& args) {
   p.option("preset", "interiornet|scannet", "trajectory preset (walking level camera, or hand-held looking down)",
            "interiornet")
       .option("seconds", "T", "length of the trajectory, s", "20")
+      .flag("still", "the camera stands still at the trajectory's start for the whole sequence (a static "
+                     "stretch: only the sensor noise changes; for scale-stability figures)")
       .option("rate", "HZ", "colour / ground-truth frame rate", "15")
       .option("seed", "S", "seed of the room, the trajectory and the IMU noise", "0")
       .option("scene", "ID", "scene id within the seed (another room)", "0")
@@ -81,6 +83,7 @@ int runSynthBag(const std::vector<std::string>& args) {
   SequenceBagParams sp;
   sp.preset = p.str("preset");
   sp.seconds = p.num("seconds");
+  sp.still = p.on("still");
   sp.rate_hz = p.num("rate");
   const long long seed = p.integer64("seed");
   if (seed < 0) throw cli::UsageError("--seed must be >= 0");

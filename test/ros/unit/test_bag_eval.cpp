@@ -390,7 +390,15 @@ TEST(BagEval, OracleAlignmentsKeepAnUnalignedCopy) {
   // A bad value is a usage error naming the accepted ones.
   const CommandResult bad = runCommand(bagEval(s.bag, "--model " + model + " --align mean --report " + dir + "_bad"));
   EXPECT_EQ(bad.exit_code, 2) << bad.output;
-  EXPECT_NE(bad.output.find("auto, none, median, lsq or floor"), std::string::npos) << bad.output;
+  EXPECT_NE(bad.output.find("auto, none, median, lsq, floor or floor_scale"), std::string::npos) << bad.output;
+  // floor_scale corrects metric models only: a usage error naming the kinds it applies to.
+  const CommandResult rel = runCommand(bagEval(s.bag, "--model " + bagtest::testModel("floor_relative.pt") +
+                                                          " --align floor_scale --report " + dir + "_fs"));
+  EXPECT_EQ(rel.exit_code, 2) << rel.output;
+  EXPECT_NE(rel.output.find("metric_depth models only"), std::string::npos) << rel.output;
+  const CommandResult pool = runCommand(bagEval(s.bag, "--model " + model + " --align-pooling mean --report " + dir + "_p"));
+  EXPECT_EQ(pool.exit_code, 2) << pool.output;
+  EXPECT_NE(pool.output.find("lowpass, median"), std::string::npos) << pool.output;
 }
 
 // --align floor through the pipeline (with its temporal filter) also keeps the unaligned copy.
@@ -405,6 +413,11 @@ TEST(BagEval, FloorAlignmentKeepsAnUnalignedCopy) {
   EXPECT_EQ(m["unaligned"]["metrics"]["frames_used"], m["metrics"]["frames_used"]);
   ASSERT_GT(m["frames"].size(), 0u);
   EXPECT_TRUE(m["frames"][0]["alignment"].contains("fitted"));
+  EXPECT_TRUE(m["frames"][0]["alignment"].contains("fit"));
+  // Scale stability over the sequence: frame-to-frame |d ln scale| of the scale used.
+  const json& st = m["alignment"]["frame_to_frame_abs_dlog_scale"];
+  EXPECT_GT(st["pairs"].get<int>(), 0) << st.dump();
+  EXPECT_GE(st["p90"].get<double>(), st["median"].get<double>());
 }
 
 TEST(BagEval, MissingOrWrongInputsAreClearErrors) {

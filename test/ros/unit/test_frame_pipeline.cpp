@@ -2,7 +2,9 @@
 // core generator's frames, trajectories and IMU simulation, and the tiny untrained test models.
 #include <algorithm>
 #include <cmath>
+#include <iostream>
 #include <limits>
+#include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -625,6 +627,93 @@ TEST(FramePipelineAlign, BadAlignSettingsAreRefusedAtStart) {
   FramePipeline aligned(m);
   EXPECT_TRUE(aligned.aligning());
   EXPECT_TRUE(aligned.needsPrior());
+}
+
+// Static camera, the same relative model: frame-to-frame change of the scale used, low-pass against
+// median pooling (alignment_filter.h).
+TEST(FramePipelineAlign, StaticScaleIsStableWithEitherPooling) {
+  for (const std::string pooling : {"lowpass", "median"}) {
+    FramePipelineConfig c = floorConfig("floor");
+    c.align_pooling = pooling;
+    FramePipeline pipe(c);
+    FrameInput in;
+    in.rgb = cv::Mat(48, 64, CV_8UC3, cv::Scalar(90, 90, 90));
+    in.intrinsics = CameraIntrinsics::centred(64, 48, 50.0);
+    in.frame_id = test::kOptical;
+    std::vector<double> steps;
+    double last = std::nan("");
+    for (int i = 0; i < 60; ++i) {
+      in.stamp = kT0 + ros::Duration(0.1 * i);
+      const FrameResult r = pipe.process(in, nullptr, false);
+      ASSERT_TRUE(r.align.fitted) << pooling << ": " << r.align.reason;
+      if (i >= 30) steps.push_back(std::abs(std::log(r.align.scale / last)));
+      last = r.align.scale;
+    }
+    std::sort(steps.begin(), steps.end());
+    const double median = steps[steps.size() / 2];
+    std::cout << pooling << ": median |d ln scale| " << median << "\n";
+    // Measured over two runs: lowpass 1.1e-4 and 2.0e-4, median 5.2e-5 and 1.4e-6 (the same image each
+    // frame: what moves is the fit's own sampling, which the median hides better). Bound 1e-3, ten
+    // times below the target's 1 %.
+    EXPECT_LT(median, 1e-3) << pooling;
+  }
+  FramePipelineConfig bad = floorConfig("floor");
+  bad.align_pooling = "mean";
+  EXPECT_THROW(FramePipeline{bad}, InputError);
+}
+
+// floor_scale: metric models only; a strong fit corrects the scale, a weak or implausible one keeps the
+// model's own (never NaN). floor_metric.pt is the floor of a camera at height 1.2 m (with a table top
+// and a wall): a prior 1.3 x higher asks for a correction of 1.3, one 2.5 x higher is out of range.
+TEST(FramePipelineAlign, FloorScaleCorrectsStrongFitsOnlyAndOnlyMetricModels) {
+  try {
+    FramePipeline pipe(floorConfig("floor_scale"));
+    FAIL() << "a relative model with align floor_scale must be refused";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("metric_depth models only"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("relative_depth, relative_inverse_depth"), std::string::npos) << e.what();
+  }
+  FramePipeline relative(floorConfig("auto"));
+  EXPECT_THROW(relative.setAlign("floor_scale"), InputError);
+  auto run = [](double height_factor, const std::string& pooling) {
+    FramePipelineConfig c = configFor("floor_metric.pt", PoseSourceKind::kFixed);
+    c.pose.fixed.pitch = 70 * kDeg;
+    c.pose.fixed.roll = 0.0;
+    c.pose.fixed.height = 1.2 * height_factor;
+    c.align = "floor_scale";
+    c.align_pooling = pooling;
+    FramePipeline pipe(c);
+    EXPECT_TRUE(pipe.aligning());
+    FrameInput in;
+    in.rgb = cv::Mat(48, 64, CV_8UC3, cv::Scalar(90, 90, 90));
+    in.intrinsics = CameraIntrinsics::centred(64, 48, 50.0);
+    in.frame_id = test::kOptical;
+    FrameResult r;
+    for (int i = 0; i < 10; ++i) {
+      in.stamp = kT0 + ros::Duration(0.1 * i);
+      r = pipe.process(in, nullptr, false);
+      EXPECT_EQ(r.outcome, FrameOutcome::kDepth);
+    }
+    return r;
+  };
+  for (const std::string pooling : {"lowpass", "median"}) {
+    FrameResult r = run(1.0, pooling);
+    EXPECT_EQ(r.align.floor_scale, "applied") << r.align.reason;
+    std::cout << pooling << ": floor_scale at the true height " << r.align.scale;
+    // Measured: 1.0001 (lowpass) and 1.0002 (median) at the true height, 1.2999 and 1.2993 at 1.3 x
+    // it; margins 0.01 (the fit's band is 8 %, its refinement lands well inside).
+    EXPECT_NEAR(r.align.scale, 1.0, 0.01) << pooling;
+    r = run(1.3, pooling);
+    std::cout << ", at 1.3 x the height " << r.align.scale << "\n";
+    EXPECT_EQ(r.align.floor_scale, "applied") << r.align.reason;
+    EXPECT_NEAR(r.align.scale, 1.3, 0.013) << pooling;
+    r = run(2.5, pooling);
+    EXPECT_EQ(r.align.floor_scale, "out_of_range") << r.align.reason;
+    EXPECT_FALSE(r.align.fitted);
+    EXPECT_DOUBLE_EQ(r.align.scale, 1.0);
+    EXPECT_NE(r.align.reason.find("model's own scale"), std::string::npos) << r.align.reason;
+    EXPECT_GT(cv::countNonZero(r.depth == r.depth), 0);  // depth kept, not NaN
+  }
 }
 
 }  // namespace

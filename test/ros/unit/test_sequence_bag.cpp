@@ -26,6 +26,8 @@
 #include "pose_aware_depth/core/base/error.h"
 #include "pose_aware_depth/core/geometry/imu_gravity_estimator.h"
 #include "pose_aware_depth/ros/conversions.h"
+#include "pose_aware_depth/ros/sensor_sequence.h"
+#include "pose_aware_depth/core/synth/trajectory.h"
 
 namespace pose_aware_depth {
 namespace {
@@ -297,6 +299,29 @@ TEST(SequenceBag, SameSeedSameBag) {
   const std::string sa((std::istreambuf_iterator<char>(fa)), std::istreambuf_iterator<char>());
   const std::string sb2((std::istreambuf_iterator<char>(fb)), std::istreambuf_iterator<char>());
   EXPECT_EQ(sa, sb2);
+}
+
+// --still: the camera stands at the planned trajectory's start for the whole sequence (a static stretch).
+TEST(SequenceBag, StillHoldsTheStartPose) {
+  SequenceBagParams p;
+  p.preset = "scannet";
+  p.seconds = 3.0;
+  p.seed = 3;
+  const SensorSequence moving(p);
+  p.still = true;
+  const SensorSequence still(p);
+  const TrajectoryState s0 = moving.trajectory().at(0.0);
+  double moved = 0;
+  for (double t = 0.0; t <= 3.0; t += 0.5) {
+    const TrajectoryState s = still.trajectory().at(t);
+    EXPECT_LT((s.position - s0.position).norm(), 1e-9) << t;
+    EXPECT_NEAR(s.pitch, s0.pitch, 1e-12) << t;
+    EXPECT_NEAR(s.roll, s0.roll, 1e-12) << t;
+    EXPECT_NEAR(s.yaw, s0.yaw, 1e-12) << t;
+    EXPECT_LT(s.velocity.norm(), 1e-12) << t;
+    moved = std::max(moved, (moving.trajectory().at(t).position - s0.position).norm());
+  }
+  EXPECT_GT(moved, 0.05);  // the same seed without --still walks
 }
 
 TEST(SequenceBag, BadParametersAreErrors) {
