@@ -280,9 +280,17 @@ TEST_F(NodeletReconfigure, MinConfidenceAndAlignmentChange) {
     const DiagStatus q = diag.get(kNode);
     return q.str("align") == "floor" && q.num("align_smoothing_s") == 2.5;
   }, 30.0)) << diag.get(kNode).message;
+  // floor_scale (the guarded scale correction of a metric model): taken from the next frame on, and
+  // the diagnostics give the guard's verdict.
+  ASSERT_TRUE(reconfigure({{}, {{"align", "floor_scale"}}}, &now));
+  EXPECT_EQ(strIn(now, "align"), "floor_scale");
+  ASSERT_TRUE(publishUntil([&] {
+    const DiagStatus q = diag.get(kNode);
+    return q.str("align") == "floor_scale" && !q.str("align_floor_scale").empty();
+  }, 30.0)) << diag.get(kNode).message;
   // An unknown mode is refused: the answer is what is in use.
   ASSERT_TRUE(reconfigure({{}, {{"align", "sometimes"}}}, &now));
-  EXPECT_EQ(strIn(now, "align"), "floor");
+  EXPECT_EQ(strIn(now, "align"), "floor_scale");
   ASSERT_TRUE(reconfigure({{{"align_smoothing_s", 1.0}}, {{"align", "auto"}}}, &now));
   EXPECT_EQ(strIn(now, "align"), "auto");
 }

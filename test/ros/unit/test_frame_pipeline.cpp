@@ -609,13 +609,19 @@ TEST(FramePipelineAlign, RelativeModelIsAlignedAndSteady) {
   EXPECT_EQ(r.prior.source, PriorSource::kFixed);
 }
 
-TEST(FramePipelineAlign, BadAlignSettingsAreRefusedAtStart) {
+// The error a configuration is refused with at start ("" when it starts).
+std::string startError(const FramePipelineConfig& c) {
   try {
-    FramePipeline pipe(floorConfig("none"));
-    FAIL() << "a relative model with align none must be refused";
+    FramePipeline pipe(c);
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("no metric scale"), std::string::npos) << e.what();
+    return e.what();
   }
+  return "";
+}
+
+TEST(FramePipelineAlign, BadAlignSettingsAreRefusedAtStart) {
+  const std::string none = startError(floorConfig("none"));  // a relative model with align none
+  EXPECT_NE(none.find("no metric scale"), std::string::npos) << none;
   EXPECT_THROW(FramePipeline{floorConfig("sideways")}, InputError);
   FramePipelineConfig c = floorConfig("floor");
   c.align_smoothing_s = -1.0;
@@ -666,13 +672,9 @@ TEST(FramePipelineAlign, StaticScaleIsStableWithEitherPooling) {
 // model's own (never NaN). floor_metric.pt is the floor of a camera at height 1.2 m (with a table top
 // and a wall): a prior 1.3 x higher asks for a correction of 1.3, one 2.5 x higher is out of range.
 TEST(FramePipelineAlign, FloorScaleCorrectsStrongFitsOnlyAndOnlyMetricModels) {
-  try {
-    FramePipeline pipe(floorConfig("floor_scale"));
-    FAIL() << "a relative model with align floor_scale must be refused";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("metric_depth models only"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("relative_depth, relative_inverse_depth"), std::string::npos) << e.what();
-  }
+  const std::string e = startError(floorConfig("floor_scale"));  // a relative model
+  EXPECT_NE(e.find("metric_depth models only"), std::string::npos) << e;
+  EXPECT_NE(e.find("relative_depth, relative_inverse_depth"), std::string::npos) << e;
   FramePipeline relative(floorConfig("auto"));
   EXPECT_THROW(relative.setAlign("floor_scale"), InputError);
   auto run = [](double height_factor, const std::string& pooling) {
