@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 #include <set>
+#include <sstream>
+#include <string>
 
 #include <cv_bridge/cv_bridge.h>
 
@@ -64,12 +66,10 @@ SensorSequence::SensorSequence(const SequenceBagParams& params) : params_(params
   K_.validate("synthetic sequence intrinsics");
 
   impl_->scene = makeScene(params_.seed, params_.scene_id);
-  TrajectoryParams tp = trajectoryParamsForPreset(params_.preset);
-  tp.duration_s = params_.seconds;
-  impl_->trajectory.reset(new Trajectory(impl_->scene, tp, params_.seed));
+  impl_->trajectory.reset(new Trajectory(impl_->scene, sequenceTrajectoryParams(params_), params_.seed));
 
   // The IMU simulation's mounting comes from the same transforms that go into /tf_static.
-  const Eigen::Isometry3d T_opt_imu = cameraLinkFromOptical().inverse() * cameraLinkFromImu();
+  const Eigen::Isometry3d T_opt_imu = cameraLinkFromOptical().inverse() * cameraLinkFromImu(params_);
   ImuParams ip;
   ip.rate_hz = params_.imu_rate_hz;
   ip.R_cam_imu = T_opt_imu.linear();
@@ -121,8 +121,38 @@ tf2_msgs::TFMessage SensorSequence::staticTransforms() const {
   tf2_msgs::TFMessage st;
   const ros::Time t0 = timeFromNs(start_ns_);
   st.transforms.push_back(ros_conv::transformMsg(cameraLinkFromOptical(), sb::kCameraLinkFrame, sb::kOpticalFrame, t0));
-  st.transforms.push_back(ros_conv::transformMsg(cameraLinkFromImu(), sb::kCameraLinkFrame, sb::kImuFrame, t0));
+  st.transforms.push_back(ros_conv::transformMsg(cameraLinkFromImu(params_), sb::kCameraLinkFrame, sb::kImuFrame, t0));
   return st;
+}
+
+std::string SensorSequence::floorWarning() const {
+  // Rays through a 16 x 12 grid of pixels of up to 200 frames spread over the run; a ray sees the floor
+  // when its first hit lies on z = 0 (the renderer's own ray cast, so furniture in the way counts).
+  const Trajectory& traj = *impl_->trajectory;
+  const std::size_t n = frameCount(), checked = std::min<std::size_t>(n, 200);
+  double pitch_lo = M_PI, pitch_hi = 0.0;
+  for (std::size_t i = 0; i < checked; ++i) {
+    const std::size_t k = checked > 1 ? i * (n - 1) / (checked - 1) : 0;
+    const TrajectoryState s = traj.at(std::min(traj.duration(), static_cast<double>(frame_ns_[k] - start_ns_) * 1e-9));
+    pitch_lo = std::min(pitch_lo, s.pitch);
+    pitch_hi = std::max(pitch_hi, s.pitch);
+    for (int gy = 0; gy < 12; ++gy) {
+      for (int gx = 0; gx < 16; ++gx) {
+        const double u = (gx + 0.5) * K_.width / 16.0 - 0.5, v = (gy + 0.5) * K_.height / 12.0 - 0.5;
+        const Eigen::Vector3d dir = s.R_world_cam * Eigen::Vector3d((u - K_.cx) / K_.fx, (v - K_.cy) / K_.fy, 1.0);
+        const SceneHit hit = castRay(impl_->scene, s.position, dir);
+        if (hit.hit && std::fabs(s.position.z() + hit.t * dir.z()) < 1e-3) return "";
+      }
+    }
+  }
+  std::ostringstream m;
+  m.precision(3);
+  m << "the camera sees no floor in any of the " << checked << " frames checked (pitch " << pitch_lo * 180.0 / M_PI
+    << ".." << pitch_hi * 180.0 / M_PI << " deg";
+  if (params_.preset == "robot") m << ", mount height " << params_.mount_height_m << " m";
+  m << "): the pose prior's floor is never in view, so depth models cannot use it and floor alignment and "
+       "--floor-check have nothing to work with; tilt the camera down (a lower pitch)";
+  return m.str();
 }
 
 std::int64_t SensorSequence::nextStreamNs() const {

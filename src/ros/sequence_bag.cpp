@@ -44,6 +44,9 @@ const Eigen::Vector3d kOpticalOffsetInLink(0.0, 0.015, 0.0);
 // axis: a wrong camera <- imu rotation anywhere shows as a gravity error of several degrees.
 const Eigen::Vector3d kImuMountingRpy(4.0 * M_PI / 180.0, -7.0 * M_PI / 180.0, M_PI / 2.0);
 const Eigen::Vector3d kImuOffsetInLink(-0.005, 0.03, 0.01);
+// The robot preset's IMU on the base (body axes, origin on the floor between the wheels): on the base
+// plate, 15 cm up, a little behind and left of the turning centre.
+const Eigen::Vector3d kImuOffsetInBase(-0.06, 0.04, 0.15);
 
 void fail(const std::string& what) { throw InputError("synth-bag: " + what); }
 
@@ -67,9 +70,45 @@ Eigen::Isometry3d cameraLinkFromImu() {
   return T;
 }
 
+Eigen::Isometry3d cameraLinkFromImu(const SequenceBagParams& params) {
+  if (params.preset != "robot") return cameraLinkFromImu();
+  const WheeledBaseParams w = sequenceTrajectoryParams(params).wheeled_base;
+  // The optical frame in the base (trajectory.h: the mount), then the IMU in the base.
+  Eigen::Isometry3d T_base_opt = Eigen::Isometry3d::Identity();
+  T_base_opt.linear() = worldFromCameraRotation(0.0, w.pitch_rad, w.roll_rad);
+  T_base_opt.translation() = Eigen::Vector3d(w.forward_m, 0.0, w.height_m);
+  Eigen::Isometry3d T_base_imu = cameraLinkFromImu();
+  T_base_imu.translation() = kImuOffsetInBase;
+  return cameraLinkFromOptical() * T_base_opt.inverse() * T_base_imu;
+}
+
+TrajectoryParams sequenceTrajectoryParams(const SequenceBagParams& params) {
+  TrajectoryParams tp = trajectoryParamsForPreset(params.preset);
+  tp.duration_s = params.seconds;
+  if (tp.wheeled_base.enabled) {
+    tp.wheeled_base.height_m = params.mount_height_m;
+    tp.wheeled_base.pitch_rad = params.mount_pitch_deg * M_PI / 180.0;
+    tp.wheeled_base.roll_rad = params.mount_roll_deg * M_PI / 180.0;
+  }
+  return tp;
+}
+
 void SequenceBagParams::validate() const {
-  if (preset != "interiornet" && preset != "scannet") {
-    fail("--preset '" + preset + "' is not one of interiornet, scannet");
+  if (preset != "interiornet" && preset != "scannet" && preset != "robot") {
+    fail("--preset '" + preset + "' is not one of interiornet, scannet, robot");
+  }
+  {
+    std::ostringstream m;
+    m << "--mount-height-m " << mount_height_m << " is outside (0.05, 3) m (the camera centre above the floor)";
+    if (!(std::isfinite(mount_height_m) && mount_height_m > 0.05 && mount_height_m < 3.0)) fail(m.str());
+  }
+  {
+    std::ostringstream m;
+    m << "--mount-pitch-deg " << mount_pitch_deg << " is outside (0, 180) deg (90 = level, below 90 looks down)";
+    if (!(std::isfinite(mount_pitch_deg) && mount_pitch_deg > 0.0 && mount_pitch_deg < 180.0)) fail(m.str());
+  }
+  if (!(std::isfinite(mount_roll_deg) && mount_roll_deg > -180.0 && mount_roll_deg <= 180.0)) {
+    fail("--mount-roll-deg must be in (-180, 180] deg");
   }
   if (!(std::isfinite(seconds) && seconds > 0.0 && seconds <= 3600.0)) fail("--seconds must be in (0, 3600]");
   if (!(std::isfinite(rate_hz) && rate_hz > 0.0 && rate_hz <= 120.0)) fail("--rate must be in (0, 120] Hz");
@@ -92,9 +131,12 @@ void SequenceBagParams::validate() const {
 }
 
 SequenceBagSummary writeSequenceBag(const SequenceBagParams& params, const std::string& out_path,
-                                    const std::function<void(std::int64_t, std::int64_t)>& progress) {
+                                    const std::function<void(std::int64_t, std::int64_t)>& progress,
+                                    const std::function<void(const std::string&)>& warn) {
   SensorSequence seq(params);
   const std::int64_t start_ns = seq.startNs();
+  const std::string floor_warning = seq.floorWarning();
+  if (!floor_warning.empty() && warn) warn(floor_warning);
   if (!params.dataset_dir.empty()) createDatasetFolder(params.dataset_dir, /*overwrite=*/true);
 
   rosbag::Bag bag;
@@ -122,6 +164,7 @@ SequenceBagSummary writeSequenceBag(const SequenceBagParams& params, const std::
   }
 
   SequenceBagSummary sum;
+  sum.floor_warning = floor_warning;
   sum.scene_ceiling_m = sceneCeilingHeight(seq.scene());
   sum.min_clearance_m = seq.trajectory().minimumClearance(seq.scene(), 0.02);
   sum.min_pitch = sum.min_roll = sum.min_height = std::numeric_limits<double>::infinity();
@@ -188,7 +231,7 @@ SequenceBagSummary writeSequenceBag(const SequenceBagParams& params, const std::
                    "every frame of the sequence bag " + fs::path(out_path).filename().string());
     std::ostringstream id;
     id << "synth-bag-" << params.preset << "-seed" << params.seed << "-scene" << params.scene_id;
-    const nlohmann::json meta = {
+    nlohmann::json meta = {
         {"format_version", kDatasetFormatVersion},
         {"dataset_id", id.str()},
         {"generator", "padepth synth-bag"},
@@ -203,6 +246,11 @@ SequenceBagSummary writeSequenceBag(const SequenceBagParams& params, const std::
         {"frames", sum.frames},
         {"scenes", 1},
         {"image_noise_sigma", params.image_noise_sigma}};
+    if (params.preset == "robot") {
+      meta["mount"] = {{"height_m", params.mount_height_m},
+                       {"pitch_deg", params.mount_pitch_deg},
+                       {"roll_deg", params.mount_roll_deg}};
+    }
     writeMetaJson((dir / "meta.json").string(), meta);
   }
   return sum;

@@ -6,7 +6,9 @@
 // wall clock. When rendering falls behind the rate, late frames are skipped and counted.
 //
 // Private parameters (type, default, unit):
-//   preset (string, interiornet)   trajectory preset: interiornet | scannet
+//   preset (string, interiornet)   trajectory preset: interiornet | scannet | robot
+//   mount_height_m (double, 0.45, m), mount_pitch_deg (double, 90, deg), mount_roll_deg (double, 0,
+//                                  deg)   robot: the camera's rigid mount (sequence_bag.h)
 //   seconds (double, 600, s)       sequence length; the node exits after it
 //   rate (double, 30, Hz)          colour frame rate
 //   width, height (int, 640, 480)  image size, pixels; fx (double, 0 = 300 * width / 320, pixels)
@@ -66,6 +68,9 @@ int main(int argc, char** argv) {
   pnh.param("image_noise", p.image_noise_sigma, 1.5);
   pnh.param("render_threads", p.threads, 1);
   pnh.param("publish_depth_gt", publish_gt, false);
+  pnh.param("mount_height_m", p.mount_height_m, 0.45);
+  pnh.param("mount_pitch_deg", p.mount_pitch_deg, 90.0);
+  pnh.param("mount_roll_deg", p.mount_roll_deg, 0.0);
   p.seed = static_cast<std::uint64_t>(std::max(seed, 0));
   const ros::WallTime built_from = ros::WallTime::now();
   std::unique_ptr<pose_aware_depth::SensorSequence> seq;
@@ -81,6 +86,8 @@ int main(int argc, char** argv) {
   ROS_INFO_STREAM("synthetic_camera: " << p.preset << " sequence, " << p.seconds << " s at " << p.rate_hz << " Hz, "
                                        << p.width << "x" << p.height << ", IMU " << p.imu_rate_hz << " Hz (built in "
                                        << (ros::WallTime::now() - built_from).toSec() << " s)");
+  const std::string floor_warning = seq->floorWarning();
+  if (!floor_warning.empty()) ROS_WARN_STREAM("synthetic_camera: " << floor_warning);
 
   image_transport::ImageTransport it(nh);
   image_transport::CameraPublisher pub_cam = it.advertiseCamera(relative(sb::kImageTopic), 2);

@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include <sensor_msgs/CameraInfo.h>
@@ -49,6 +50,11 @@ class SensorSequence {
 
   /// camera_link -> optical frame and camera_link -> imu_link, stamped at the start (latched topic).
   tf2_msgs::TFMessage staticTransforms() const;
+
+  /// Empty when the camera sees the floor in at least one frame (rays through a grid of pixels of up
+  /// to 200 frames spread over the run, furniture in the way included); otherwise a warning naming the
+  /// pitch range (and the robot's mount) and the fix. For a mount that looks over the floor all along.
+  std::string floorWarning() const;
 
   struct StreamSinks {
     std::function<void(const tf2_msgs::TFMessage&)> tf;  ///< odom -> base_footprint -> camera_link

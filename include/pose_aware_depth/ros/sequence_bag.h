@@ -24,6 +24,12 @@
 // -7 deg, yaw 90 deg) and offset by a few cm (cameraLinkFromImu); the IMU simulation uses exactly this
 // mounting (its R_cam_imu and lever arm are derived from these transforms), so tf and IMU agree.
 //
+// Robot preset (a wheeled base, trajectory.h WheeledBaseParams): the camera rides on a rigid mount
+// (mount_height_m, mount_pitch_deg, mount_roll_deg) and the IMU sits on the base, level with it, with
+// the same mounting rotation against the base's axes and 15 cm above the floor; camera_link -> imu_link
+// (still static: the mount is rigid) then carries the mount's pitch and roll and the mast
+// (cameraLinkFromImu(params)). The tf tree is the same as for the other presets.
+//
 // Stamps: start_stamp_s + k / rate (rounded to whole nanoseconds from integers, never accumulated);
 // bag (receipt) time = header stamp for every message. tf is written at every image stamp plus at
 // tf_rate_hz, so a tf lookup at an image stamp is exact (no interpolation).
@@ -33,6 +39,8 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+
+#include "pose_aware_depth/core/synth/trajectory.h"
 
 namespace pose_aware_depth {
 
@@ -54,7 +62,12 @@ constexpr const char* kImuFrame = "imu_link";
 }  // namespace sequence_bag
 
 struct SequenceBagParams {
-  std::string preset = "interiornet";  ///< trajectory preset: interiornet | scannet (trajectory.h)
+  std::string preset = "interiornet";  ///< trajectory preset: interiornet | scannet | robot (trajectory.h)
+  /// Robot preset only: the camera's rigid mount on the wheeled base, on a level floor (CONVENTIONS.md:
+  /// pitch 90 = level, < 90 looking down). Height in (0.05, 3) m, pitch in (0, 180) deg.
+  double mount_height_m = 0.45;
+  double mount_pitch_deg = 90.0;
+  double mount_roll_deg = 0.0;
   double seconds = 20.0;               ///< trajectory length, s
   double rate_hz = 15.0;               ///< colour / ground-truth frame rate
   std::uint64_t seed = 0;              ///< scene (makeScene(seed, scene_id)), trajectory and IMU noise
@@ -86,9 +99,16 @@ struct SequenceBagParams {
   void validate() const;
 };
 
-/// Mounting of the sensors on camera_link (REP 103 body axes), fixed for every bag.
+/// Mounting of the sensors on camera_link (REP 103 body axes).
 Eigen::Isometry3d cameraLinkFromOptical();  ///< T_link_optical: the optical rotation + kOpticalOffsetInLink
-Eigen::Isometry3d cameraLinkFromImu();      ///< T_link_imu: the mounting rotation + kImuOffsetInLink
+Eigen::Isometry3d cameraLinkFromImu();      ///< T_link_imu on the camera: the mounting rotation + kImuOffsetInLink
+/// T_link_imu of a sequence: the camera-mounted IMU above, or for the robot preset the IMU on the base
+/// (the same mounting rotation against the base axes), seen from camera_link through the rigid mount.
+Eigen::Isometry3d cameraLinkFromImu(const SequenceBagParams& params);
+
+/// The trajectory parameters of a sequence: its preset's (trajectoryParamsForPreset), its length and,
+/// for the robot preset, its mount. One source for the bag, the live node and the tests.
+TrajectoryParams sequenceTrajectoryParams(const SequenceBagParams& params);
 
 struct SequenceBagSummary {
   std::int64_t frames = 0;        ///< colour images (= camera_infos = ground-truth images)
@@ -100,13 +120,16 @@ struct SequenceBagSummary {
   double min_pitch = 0.0, max_pitch = 0.0;    ///< rad, over the frames (true pose)
   double min_roll = 0.0, max_roll = 0.0;      ///< rad
   double min_height = 0.0, max_height = 0.0;  ///< m
-  double min_clearance_m = 0.0;   ///< trajectory's minimum distance to any surface
+  double min_clearance_m = 0.0;   ///< trajectory's minimum distance to any surface (robot: but the floor)
+  std::string floor_warning;      ///< SensorSequence::floorWarning(): empty when the camera sees the floor
 };
 
 /// Generates and writes the bag (overwriting `out_path`). `progress` (optional) is called after
-/// each frame with (frames written, frames total). Throws InputError for bad parameters or when the
-/// bag or dataset folder cannot be written.
+/// each frame with (frames written, frames total); `warn` (optional) once before the first frame when
+/// the camera would see no floor in the whole run (SensorSequence::floorWarning). Throws InputError
+/// for bad parameters or when the bag or dataset folder cannot be written.
 SequenceBagSummary writeSequenceBag(const SequenceBagParams& params, const std::string& out_path,
-                                    const std::function<void(std::int64_t, std::int64_t)>& progress = {});
+                                    const std::function<void(std::int64_t, std::int64_t)>& progress = {},
+                                    const std::function<void(const std::string&)>& warn = {});
 
 }  // namespace pose_aware_depth

@@ -45,10 +45,9 @@ double distanceToCylinder(const SceneCylinder& c, const Eigen::Vector3d& p) {
 
 }  // namespace
 
-double distanceToNearestSurface(const Scene& scene, const Eigen::Vector3d& p) {
-  if (!p.allFinite()) return 0.0;
-  const double c = sceneCeilingHeight(scene);
-  double best = std::min(p.z(), c - p.z());
+double distanceToNearestObstacle(const Scene& scene, const Eigen::Vector3d& p) {
+  if (!p.allFinite() || p.z() < 0.0) return 0.0;
+  double best = sceneCeilingHeight(scene) - p.z();
   if (best <= 0.0) return 0.0;
   if (scene.empty_room) return best;
 
@@ -64,6 +63,11 @@ double distanceToNearestSurface(const Scene& scene, const Eigen::Vector3d& p) {
   for (const auto& b : scene.boxes) best = std::min(best, distanceToBox(b.box, p));
   for (const auto& cy : scene.cylinders) best = std::min(best, distanceToCylinder(cy, p));
   return std::max(best, 0.0);
+}
+
+double distanceToNearestSurface(const Scene& scene, const Eigen::Vector3d& p) {
+  if (!p.allFinite() || p.z() <= 0.0) return 0.0;
+  return std::min(p.z(), distanceToNearestObstacle(scene, p));
 }
 
 bool isCameraPositionFree(const Scene& scene, const Eigen::Vector3d& p_world, double clearance_m) {

@@ -9,6 +9,7 @@
 #include "pose_aware_depth/core/geometry/camera_pose.h"
 #include "pose_aware_depth/core/base/error.h"
 #include "pose_rng.h"
+#include "wheeled_base_motion.h"
 
 namespace pose_aware_depth {
 namespace {
@@ -137,7 +138,12 @@ TrajectoryParams trajectoryParamsForPreset(const std::string& preset) {
     p.height_max_m = 2.1;
     return p;
   }
-  throw InputError("unknown trajectory preset '" + preset + "': use interiornet, scannet or uniform");
+  if (preset == "robot") {
+    p.wheeled_base.enabled = true;  // WheeledBaseParams' defaults: a small ground robot, level camera
+    p.stop_probability = 0.3;       // per run; the base stands still at every turn as well
+    return p;
+  }
+  throw InputError("unknown trajectory preset '" + preset + "': use interiornet, scannet, uniform or robot");
 }
 
 PoseSample TrajectoryState::toPoseSample(std::int64_t id, int scene_id) const {
@@ -163,6 +169,10 @@ Trajectory::Trajectory(const Scene& scene, const TrajectoryParams& params, std::
   params_ = params;
   knot_ = params.knot_interval_s;
   duration_ = params.duration_s;
+  if (params.wheeled_base.enabled) {
+    wheeled_ = std::make_shared<const WheeledBaseMotion>(scene, params, seed);
+    return;
+  }
   const int segments = static_cast<int>(std::ceil(duration_ / knot_ - 1e-9));
   const int controls_needed = segments + 3;
 
@@ -354,6 +364,7 @@ TrajectoryState Trajectory::at(double t) const {
     m << "trajectory time " << t << " s is outside [0, " << duration_ << "] s";
     throw InputError(m.str());
   }
+  if (wheeled_) return wheeled_->at(std::min(t, duration_));
   const int last_seg = static_cast<int>(controls_.size()) - 4;
   int seg = static_cast<int>(std::floor(t / knot_));
   seg = std::max(0, std::min(seg, last_seg));
@@ -427,7 +438,8 @@ double Trajectory::minimumClearance(const Scene& scene, double dt_s) const {
   const int n = static_cast<int>(std::ceil(duration_ / dt_s));
   for (int k = 0; k <= n; ++k) {
     const double t = std::min(duration_, k * dt_s);
-    best = std::min(best, distanceToNearestSurface(scene, at(t).position));
+    const Eigen::Vector3d p = at(t).position;
+    best = std::min(best, wheeled_ ? distanceToNearestObstacle(scene, p) : distanceToNearestSurface(scene, p));
   }
   return best;
 }

@@ -39,8 +39,13 @@ int runSynthBag(const std::vector<std::string>& args) {
   cli::ArgParser p("synth-bag",
                    "Write a sequence bag from the generator: a camera trajectory through a generated room with "
                    "colour images, camera_info, ground-truth depth, a simulated IMU and tf (lz4).");
-  p.option("preset", "interiornet|scannet", "trajectory preset (walking level camera, or hand-held looking down)",
+  p.option("preset", "interiornet|scannet|robot",
+           "trajectory preset (walking level camera, hand-held looking down, or a wheeled robot: straight runs, "
+           "turns on the spot, stops, the camera on a rigid mount)",
            "interiornet")
+      .option("mount-height-m", "H", "robot: camera centre above the floor on the rigid mount, in (0.05, 3) m", "0.45")
+      .option("mount-pitch-deg", "P", "robot: mount pitch, in (0, 180) deg (90 = level, below 90 looks down)", "90")
+      .option("mount-roll-deg", "R", "robot: mount roll, deg", "0")
       .option("seconds", "T", "length of the trajectory, s", "20")
       .option("rate", "HZ", "colour / ground-truth frame rate", "15")
       .option("seed", "S", "seed of the room, the trajectory and the IMU noise", "0")
@@ -75,11 +80,18 @@ int runSynthBag(const std::vector<std::string>& args) {
       "examples:\n"
       "  padepth synth-bag --preset interiornet --seconds 20 --rate 15 --seed 1 --out run.bag\n"
       "  padepth synth-bag --preset scannet --seconds 3 --out short.bag --dataset short_ds\n"
-      "  padepth synth-bag --seconds 3 --compressed --out robot.bag   # as `rosbag record` of compressed topics");
+      "  padepth synth-bag --seconds 3 --compressed --out robot.bag   # as `rosbag record` of compressed topics\n"
+      "  padepth synth-bag --preset robot --mount-height-m 1.2 --mount-pitch-deg 65 --out mast.bag");
   if (!p.parse(args)) return 0;
 
   SequenceBagParams sp;
   sp.preset = p.str("preset");
+  for (const char* f : {"mount-height-m", "mount-pitch-deg", "mount-roll-deg"}) {
+    if (p.isSet(f) && sp.preset != "robot") throw cli::UsageError(std::string("--") + f + " needs --preset robot");
+  }
+  sp.mount_height_m = p.num("mount-height-m");
+  sp.mount_pitch_deg = p.num("mount-pitch-deg");
+  sp.mount_roll_deg = p.num("mount-roll-deg");
   sp.seconds = p.num("seconds");
   sp.rate_hz = p.num("rate");
   const long long seed = p.integer64("seed");
@@ -125,7 +137,7 @@ int runSynthBag(const std::vector<std::string>& args) {
     std::fprintf(stderr, "%ssynth-bag: %lld/%lld frames, %.1f frames/s%s", tty ? "\r" : "",
                  static_cast<long long>(done), static_cast<long long>(total), done / std::max(1e-9, el),
                  tty && done != total ? "" : "\n");
-  });
+  }, [](const std::string& w) { std::fprintf(stderr, "padepth synth-bag: warning: %s\n", w.c_str()); });
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   constexpr double kDeg = 180.0 / M_PI;
   std::printf("wrote %s: %lld frames %dx%d at %g Hz, %lld IMU samples, %lld tf messages, %.2f s, %.1f MB (lz4), "

@@ -85,7 +85,7 @@ TEST(Trajectory, AnalyticDerivativesMatchFiniteDifferences) {
   // knot, where the error can reach h * jump(jerk) / 4 ~ 1e-5).
   const double h = 1e-5;
   double worst[4] = {0, 0, 0, 0};
-  for (const std::string preset : {"interiornet", "scannet", "uniform"}) {
+  for (const std::string preset : {"interiornet", "scannet", "uniform", "robot"}) {
     const pad::Trajectory traj = makeTrajectory(preset, 1, 21);
     for (int k = 0; k < 400; ++k) {
       const double t = 0.001 + (traj.duration() - 0.002) * (k + 0.37) / 400.0;
@@ -282,7 +282,7 @@ TEST(ImuSimulation, IntegratesBackToVelocityAndOrientation) {
   // Measured worst errors: velocity 5.8e-5 m/s (scannet, whose bob makes the acceleration
   // non-linear within a knot interval; interiornet 3e-6), orientation 2.1e-5 rad; bounds 5e-4 m/s
   // and 2e-4 rad (the trapezoid's error is O(dt^2) per unit time).
-  for (const std::string preset : {"interiornet", "scannet"}) {
+  for (const std::string preset : {"interiornet", "scannet", "robot"}) {
     for (int lever = 0; lever < 2; ++lever) {
       const pad::Trajectory traj = makeTrajectory(preset, 3, 8, 40.0);
       pad::ImuParams p;

@@ -156,6 +156,13 @@ Eigen::AlignedBox3d sceneFreeBounds(const Scene& scene);
 /// the floor, above the ceiling or inside an object. Empty room: min(z, ceiling - z), clamped at 0.
 double distanceToNearestSurface(const Scene& scene, const Eigen::Vector3d& p_world);
 
+/// The same without the floor: distance (m) from p to the ceiling, walls, boxes and cylinders; 0
+/// outside the footprint, under the floor (z < 0), above the ceiling or inside an object. For
+/// cameras that ride at a fixed height over the floor (a wheeled robot's mount, trajectory.h), whose
+/// clearance concerns the obstacles around them, not the floor they drive on. Empty room:
+/// ceiling - z, clamped at 0. distanceToNearestSurface(p) = min(z, distanceToNearestObstacle(p)).
+double distanceToNearestObstacle(const Scene& scene, const Eigen::Vector3d& p_world);
+
 /// True when p is inside the room and at least clearance_m (> = 0) from every surface:
 /// distanceToNearestSurface(scene, p) >= clearance_m, and strictly inside for clearance 0.
 /// Any ray from such a point travels at least clearance_m before it hits anything.

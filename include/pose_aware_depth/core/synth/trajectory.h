@@ -27,7 +27,14 @@
 //
 // Derivatives are analytic: velocity and acceleration in the world frame, angular velocity and
 // angular acceleration in the camera frame (omega_cam = vee(R^T dR/dt)).
+//
+// The wheeled-robot style (TrajectoryParams::wheeled_base, preset "robot") replaces the walk: a
+// differential-drive base on the floor that drives straight runs, stops, and turns on the spot, with
+// the camera rigidly mounted on it (WheeledBaseParams: height, pitch, roll, forward offset). See
+// WheeledBaseParams for the motion and the guarantees.
+#include <cmath>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -38,6 +45,54 @@
 #include "pose_aware_depth/core/synth/scene.h"
 
 namespace pose_aware_depth {
+
+class WheeledBaseMotion;
+
+/// A wheeled base carrying a rigidly mounted camera (the "robot" preset).
+///
+/// Base frame: REP 103 body axes (x forward, y left, z up), origin on the floor between the wheels.
+/// The base yaw psi turns only while the base stands (turn on the spot); between turns it drives
+/// straight runs along +x. Runs and turns follow a speed profile with smooth ramps (the speed rises
+/// as a quintic smoothstep over accel-limited ramps, cruises, and falls the same way), so velocity
+/// and acceleration are continuous; at random points the base stops for stop_min_s..stop_max_s.
+/// The floor is uneven: the base pitches and rolls by sums of sinusoids of the distance its wheels
+/// have rolled (runs plus track / 2 * |turn| on the spot), up to tilt_amplitude_rad in each axis, and
+/// vibrates (vibration_rad in pitch and roll, vibration_m vertically) at short wavelengths of that
+/// distance, so it vibrates only while it moves and holds its tilt while it stands.
+///
+/// The camera's optical frame sits in the base frame at (forward_m, 0, height_m) with the
+/// orientation of a camera of pitch pitch_rad and roll roll_rad (CONVENTIONS.md; 90 deg = level) whose
+/// yaw is the base's: R_world_cam = R_world_base(t) * worldFromCameraRotation(0, pitch, roll). So on a
+/// level floor its pose prior is exactly (pitch, roll, height); on the uneven floor pitch and roll
+/// stay within tilt + vibration of it, the height within height * (1 - cos(tilt)) + forward * tilt +
+/// vibration_m.
+///
+/// Freedom: the base plans on the floor; every position it stands or drives on keeps the column
+/// from z = 0.05 m to the camera's height clearance_m + forward_m + height * sin(tilt) + margin away
+/// from every obstacle (distanceToNearestObstacle: the floor does not count), so the camera keeps
+/// clearance_m from everything but the floor it rides over (minimumClearance measures that).
+struct WheeledBaseParams {
+  bool enabled = false;
+  double height_m = 0.45;           ///< camera centre above the floor on a level floor, (0.05, 3)
+  double pitch_rad = M_PI / 2.0;    ///< mount pitch, (0, pi); pi/2 = level
+  double roll_rad = 0.0;            ///< mount roll, (-pi, pi]
+  double forward_m = 0.1;           ///< camera ahead of the base's turning centre, m (>= 0)
+  double speed_mps = 0.4;           ///< cruise speed of the runs
+  double accel_mps2 = 0.4;          ///< peak acceleration of the speed ramps
+  double turn_rate_rps = 0.8;       ///< peak yaw rate on the spot
+  double turn_accel_rps2 = 1.2;     ///< peak yaw acceleration
+  double run_min_m = 0.4;           ///< straight runs drawn in [run_min, run_max] (shorter where blocked)
+  double run_max_m = 3.0;
+  double turn_sd_rad = 1.2;         ///< sd of a turn on the spot (normal, at most pi either way)
+  double stop_min_s = 1.0;          ///< a stop lasts uniform [stop_min, stop_max]
+  double stop_max_s = 3.0;
+  double track_m = 0.4;             ///< wheel track: the wheels roll track / 2 * |turn| on the spot
+  double tilt_amplitude_rad = 0.025;   ///< base pitch and roll from the uneven floor, each (1.4 deg)
+  double tilt_wavelength_m = 1.7;      ///< longest undulation (a second one at 0.37 of it)
+  double vibration_rad = 0.0015;       ///< vibration of pitch and roll while rolling (0.09 deg)
+  double vibration_m = 0.0008;         ///< vertical vibration while rolling
+  double vibration_wavelength_m = 0.06;  ///< (a second component at 0.63 of it)
+};
 
 struct TrajectoryParams {
   double duration_s = 30.0;
@@ -71,11 +126,16 @@ struct TrajectoryParams {
   double sway_roll_rad = 0.0;
   double sway_pitch_rad = 0.0;
   double sway_hz = 0.4;
+
+  /// Enabled: the wheeled-robot style replaces the walk; of the fields above only duration_s,
+  /// clearance_m, path_margin_m and stop_probability (per run) apply.
+  WheeledBaseParams wheeled_base;
 };
 
 /// Parameters resembling a pose preset (pose_presets.h): "interiornet" (walking, level camera,
 /// little roll), "scannet" (hand-held: looking down ~75 deg, roll +-5 deg, bob and sway),
-/// "uniform" (walking with wide pitch and roll). InputError for other names.
+/// "uniform" (walking with wide pitch and roll), or "robot" (a wheeled base with the camera rigidly
+/// mounted at 0.45 m, level: WheeledBaseParams' defaults). InputError for other names.
 TrajectoryParams trajectoryParamsForPreset(const std::string& preset);
 
 /// Full kinematic state at one time.
@@ -113,8 +173,10 @@ class Trajectory {
   TrajectoryState at(double t) const;
 
   /// The minimum over the path of the distance to the nearest surface, sampled every `dt_s`
-  /// (diagnostics and tests; needs the scene the trajectory was planned in).
+  /// (diagnostics and tests; needs the scene the trajectory was planned in). For a wheeled base the
+  /// floor it rides over does not count (distanceToNearestObstacle).
   double minimumClearance(const Scene& scene, double dt_s = 0.01) const;
+  bool wheeledBase() const { return wheeled_ != nullptr; }
   /// How many waypoints had to be tripled to keep the path free (diagnostics).
   int tripledWaypoints() const { return tripled_; }
 
@@ -128,6 +190,7 @@ class Trajectory {
   double bob_phase_[2] = {0.0, 0.0};
   double sway_phase_[2] = {0.0, 0.0};
   int tripled_ = 0;
+  std::shared_ptr<const WheeledBaseMotion> wheeled_;  ///< set: the robot style (wheeled_base_motion.h)
 };
 
 }  // namespace pose_aware_depth
