@@ -50,7 +50,8 @@ TEST(WheeledBase, MountHeldWithinTheFloorsTiltAndVibration) {
   // Bounds from WheeledBaseParams: the base tilts by up to tilt + vibration per axis (sqrt(2) of it
   // in both at once), so the camera's gravity direction stays within that angle of the mount's and its
   // height within height (1 - cos) + forward sin + vibration_m. The floor must really be uneven (a
-  // degree or two): the largest deviation measured 1.5 to 2.2 deg over these runs, asserted > 1 deg.
+  // degree or two): the largest deviation measured 1.77 to 2.0 deg over these runs (height 3.1 to
+  // 3.9 mm), asserted > 1 deg.
   for (const Mount& m : kMounts) {
     for (int scene_id = 0; scene_id < 3; ++scene_id) {
       const pad::TrajectoryParams p = robotParams(m, 60.0);
@@ -68,6 +69,9 @@ TEST(WheeledBase, MountHeldWithinTheFloorsTiltAndVibration) {
         worst_dh = std::max(worst_dh, std::fabs(s.position.z() - w.height_m));
         ASSERT_LE(std::fabs(s.pitch - w.pitch_rad), tilt + 1e-9) << t;
       }
+      RecordProperty("worst_deg_" + std::to_string(m.height_m) + "_" + std::to_string(scene_id),
+                     std::to_string(worst_angle / kDeg));
+      RecordProperty("worst_dh_" + std::to_string(m.height_m) + "_" + std::to_string(scene_id), std::to_string(worst_dh));
       EXPECT_LE(worst_angle, tilt + 1e-9) << m.height_m << " " << scene_id;
       EXPECT_GT(worst_angle, 1.0 * kDeg) << m.height_m << " " << scene_id;
       EXPECT_LE(worst_dh, dh_max + 1e-9) << m.height_m << " " << scene_id;
@@ -77,16 +81,25 @@ TEST(WheeledBase, MountHeldWithinTheFloorsTiltAndVibration) {
 
 TEST(WheeledBase, DrivesStraightTurnsOnTheSpotAndStops) {
   // Per 10 ms sample: while the base turns (world yaw rate > 0.05 rad/s) the camera only swings round
-  // at forward_m (plus the floor's sway of the mast: measured at most 0.02 m/s; bound 0.05); while it
-  // drives (> 0.15 m/s) it does not turn (measured |yaw rate| <= 0.004 rad/s, from the tilt; bound 0.02)
-  // and moves along its heading; stops are exact standstills (zero velocity and angular velocity).
+  // at forward_m, and while it drives (faster than a turn can swing the camera) it does not turn (measured |yaw rate| <= 0.004
+  // rad/s, from the tilt; bound 0.02) and moves along its heading; stops are exact standstills (zero
+  // velocity and angular velocity). On top of that the mast sways with the floor: the tilt rate is at
+  // most speed x sum(amplitude x wavenumber) (WheeledBaseParams: shares 0.6 / 0.4, second wavelengths
+  // 0.37 and 0.63 of the first) per axis, sqrt(2) of it in both, times the mast's lever |m|.
   for (const Mount& m : kMounts) {
     for (int scene_id = 0; scene_id < 3; ++scene_id) {
       const pad::TrajectoryParams p = robotParams(m, 60.0);
       const pad::WheeledBaseParams& w = p.wheeled_base;
       const pad::Trajectory traj(pad::makeScene(5, scene_id), p, 50 + scene_id);
+      const double k = 2 * M_PI;
+      const double per_metre = w.tilt_amplitude_rad * (0.6 * k / w.tilt_wavelength_m + 0.4 * k / (0.37 * w.tilt_wavelength_m)) +
+                               w.vibration_rad * (0.6 * k / w.vibration_wavelength_m + 0.4 * k / (0.63 * w.vibration_wavelength_m));
+      const double sway = std::sqrt(2.0) * w.speed_mps * per_metre * std::hypot(w.height_m, w.forward_m);
+      // Faster than a turn on the spot can swing the camera (its wheels roll track / 2 x turn rate): driving.
+      const double drive_speed =
+          w.forward_m * w.turn_rate_rps + sway * 0.5 * w.track_m * w.turn_rate_rps / w.speed_mps + 0.02;
       const double dt = 0.01;
-      double turned = 0.0, driven = 0.0, stand = 0.0, longest_stand = 0.0, vmax = 0.0, wmax = 0.0;
+      double turned = 0.0, driven = 0.0, stand = 0.0, longest_stand = 0.0, vmax = 0.0, wmax = 0.0, lateral = 0.0;
       int turning = 0, driving = 0;
       for (double t = 0.0; t <= traj.duration(); t += dt) {
         const pad::TrajectoryState s = traj.at(t);
@@ -96,13 +109,15 @@ TEST(WheeledBase, DrivesStraightTurnsOnTheSpotAndStops) {
         wmax = std::max(wmax, std::fabs(wz));
         if (std::fabs(wz) > 0.05) {
           ++turning;
-          EXPECT_LE(vh, w.forward_m * std::fabs(wz) + 0.05) << t;
+          EXPECT_LE(vh, w.forward_m * std::fabs(wz) + sway) << t;
         }
-        if (vh > 0.15) {
+        if (vh > drive_speed) {
           ++driving;
           EXPECT_LT(std::fabs(wz), 0.02) << t;
           const Eigen::Vector2d heading(std::cos(s.yaw), std::sin(s.yaw));
-          EXPECT_GT(s.velocity.head<2>().normalized().dot(heading), std::cos(10 * kDeg)) << t;
+          const double side = std::fabs(heading.x() * s.velocity.y() - heading.y() * s.velocity.x());
+          lateral = std::max(lateral, side);
+          EXPECT_LE(side, sway) << t;
         }
         turned += std::fabs(wz) * dt;
         driven += vh * dt;
@@ -113,13 +128,15 @@ TEST(WheeledBase, DrivesStraightTurnsOnTheSpotAndStops) {
           stand = 0.0;
         }
       }
-      // Measured over these 9 runs: 12 to 31 rad turned, 9.5 to 14 m driven, longest stop 1.9 to 3 s.
+      // Measured over these 9 runs: 7.9 to 13 rad turned, 5.8 to 10 m driven, longest stop 1.0 to 2.8 s,
+      // peak lateral speed 55 to 66 % of the sway bound, peak yaw rate 0.801 rad/s.
+      RecordProperty("lateral_" + std::to_string(m.height_m) + "_" + std::to_string(scene_id), std::to_string(lateral));
       EXPECT_GT(turning, 100) << m.height_m << " " << scene_id;
       EXPECT_GT(driving, 1000) << m.height_m << " " << scene_id;
       EXPECT_GT(turned, 2 * M_PI) << m.height_m << " " << scene_id;
       EXPECT_GT(driven, 5.0) << m.height_m << " " << scene_id;
       EXPECT_GE(longest_stand, w.stop_min_s - 2 * dt) << m.height_m << " " << scene_id;
-      EXPECT_LE(vmax, w.speed_mps + w.forward_m * w.turn_rate_rps + 0.05) << m.height_m << " " << scene_id;
+      EXPECT_LE(vmax, w.speed_mps + sway) << m.height_m << " " << scene_id;
       EXPECT_LE(wmax, w.turn_rate_rps + 0.05) << m.height_m << " " << scene_id;
     }
   }
@@ -171,7 +188,7 @@ TEST(WheeledBase, BadMountsNameTheirBounds) {
     }
     return std::string();
   };
-  for (double h : {0.05, 0.0, 3.0, 4.0, NAN}) EXPECT_NE(message(h, 90.0).find("(0.05, 3) m"), std::string::npos) << h;
+  for (double h : {0.05, 0.0, 3.0, 4.0, static_cast<double>(NAN)}) EXPECT_NE(message(h, 90.0).find("(0.05, 3) m"), std::string::npos) << h;
   for (double pitch : {0.0, 180.0, -5.0, 200.0}) {
     EXPECT_NE(message(0.45, pitch).find("(0, 180) deg"), std::string::npos) << pitch;
   }
