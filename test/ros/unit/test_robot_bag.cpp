@@ -60,9 +60,8 @@ const RobotBag& robotBag() {
       if (m.getTopic() == sb::kImuTopic) r.imu.push_back(m.instantiate<sensor_msgs::Imu>());
       if (m.getTopic() == sb::kImageTopic) r.image_stamps.push_back(m.instantiate<sensor_msgs::Image>()->header.stamp);
       if (m.getTopic() == sb::kTfTopic || m.getTopic() == sb::kTfStaticTopic) {
-        for (const auto& t : m.instantiate<tf2_msgs::TFMessage>()->transforms) {
-          r.tf->setTransform(t, "test", m.getTopic() == sb::kTfStaticTopic);
-        }
+        const tf2_msgs::TFMessage::ConstPtr msg = m.instantiate<tf2_msgs::TFMessage>();
+        for (const auto& t : msg->transforms) r.tf->setTransform(t, "test", m.getTopic() == sb::kTfStaticTopic);
       }
     }
     return r;
@@ -73,8 +72,8 @@ const RobotBag& robotBag() {
 TEST(RobotBag, TfShowsTheRigidMount) {
   // The true pose from tf (as bag-eval's breakdowns take it) stays within the floor's tilt and
   // vibration of the mount (WheeledBaseParams: sqrt(2) x (1.43 + 0.09) deg = 2.15 deg; the height
-  // within 1.2 (1 - cos) + 0.1 sin + 0.8 mm = 5.4 mm). Measured: pitch 63.6 to 66.3 deg, height 1.197
-  // to 1.203 m.
+  // within 1.2 (1 - cos) + 0.1 sin + 0.8 mm = 5.4 mm). Measured: pitch 63.6 to 66.4 deg, height 1.20 m
+  // to the millimetre.
   const RobotBag& b = robotBag();
   ASSERT_EQ(b.image_stamps.size(), 60u);
   double pitch_lo = M_PI, pitch_hi = 0.0, h_lo = 10.0, h_hi = 0.0;
@@ -116,26 +115,35 @@ TEST(RobotBag, ImuRidesOnTheBaseAndAgreesWithTf) {
   const ros::Time t0 = b.imu.front()->header.stamp;
   const Eigen::Matrix3d R_odom_cam = tf2::transformToEigen(b.tf->lookupTransform(sb::kOdomFrame, sb::kOpticalFrame, t0)).rotation();
   const Eigen::Vector3d up_cam = R_odom_cam.transpose() * Eigen::Vector3d::UnitZ();
-  // Measured 0.5 deg (the accelerometer bias, 0.07 m/s^2 = 0.4 deg, and noise); bound 1 deg.
-  EXPECT_LT(std::acos(std::min(1.0, (R_cam_imu * f).normalized().dot(up_cam))), 1.0 * kDeg);
+  // Measured 0.29 deg (the accelerometer bias, 0.07 m/s^2 = 0.4 deg at most, and noise); bound 1 deg.
+  const double rest = std::acos(std::min(1.0, (R_cam_imu * f).normalized().dot(up_cam)));
+  RecordProperty("robot_imu_at_rest_deg", std::to_string(rest / kDeg));
+  EXPECT_LT(rest, 1.0 * kDeg);
 
   // The nodelet's estimator on the bag's IMU against tf's gravity, after the filter settled (1 s).
   // The IMU is 1 m and more from the camera, so turns and vibration reach it differently: measured
-  // worst 1.3 deg, mean 0.6 deg; bound 2.5 deg as for the hand-held bags (a wrong mounting is tens).
+  // worst 0.89 deg, mean 0.53 deg; bound 2.5 deg as for the hand-held bags (a wrong mounting is tens).
   ImuGravityEstimator est;
   est.setCameraFromImu(Eigen::Quaterniond(R_cam_imu));
-  for (const auto& m : b.imu) est.add(ros_conv::imuFromMsg(*m));
-  double worst = 0.0;
+  double worst = 0.0, sum = 0.0;
+  int frames = 0;
+  std::size_t next = 0;
   for (const ros::Time& t : b.image_stamps) {
+    // As the nodelet: the IMU up to the image's stamp, then the query (the estimator keeps a short history).
+    while (next < b.imu.size() && b.imu[next]->header.stamp <= t) est.add(ros_conv::imuFromMsg(*b.imu[next++]));
     if ((t - b.image_stamps.front()).toSec() < 1.0) continue;
     Eigen::Vector3d g_imu;
     double age = 0.0;
     ASSERT_TRUE(est.gravityAt(t.toSec(), &g_imu, &age));
     const Eigen::Matrix3d R = tf2::transformToEigen(b.tf->lookupTransform(sb::kOdomFrame, sb::kOpticalFrame, t)).rotation();
     const Eigen::Vector3d g_tf = R.transpose() * Eigen::Vector3d(0, 0, -1);
-    worst = std::max(worst, std::acos(std::min(1.0, g_imu.normalized().dot(g_tf))));
+    const double err = std::acos(std::min(1.0, g_imu.normalized().dot(g_tf)));
+    worst = std::max(worst, err);
+    sum += err;
+    ++frames;
   }
   RecordProperty("robot_imu_vs_tf_worst_deg", std::to_string(worst / kDeg));
+  RecordProperty("robot_imu_vs_tf_mean_deg", std::to_string(sum / frames / kDeg));
   EXPECT_LT(worst, 2.5 * kDeg);
 }
 
