@@ -190,6 +190,12 @@ for mount in a b; do
 done
 
 # ---- 5. the results ---------------------------------------------------------------------------------
-rm -f "$OUT/mount_transfer.json"
-step "report" "$OUT/mount_transfer.json" "$PY" "$ROOT/scripts/mount_transfer_report.py" --work "$WORK" --out "$OUT"
+# Always rewritten (cheap), so a rerun reflects the work folder as it is.
+say "report"
+run "$PY" "$ROOT/scripts/mount_transfer_report.py" --work "$WORK" --out "$OUT" > "$LOGS/report.log" 2>&1 || {
+  say "step 'report' FAILED; log: $LOGS/report.log; the work folder $WORK is kept for inspection"
+  cat "$LOGS/report.log" >&2
+  exit 1
+}
+cat "$LOGS/report.log"
 say "done: $OUT/mount_transfer.json, $OUT/report.md, $OUT/mount_b_breakdown.png"

@@ -1,4 +1,4 @@
-// scripts/mount_transfer.sh run small (one short training room, 64x48 bags, 3 fine-tuning steps): the
+// scripts/mount_transfer.sh run small (one short training room, 64x48 bags, 2 fine-tuning steps): the
 // whole chain synth-bag -> bag-to-dataset -> train (both shipped parents) -> bag-eval -> report, the
 // JSON in exactly the documented shape with every model scored on every test bag, a rerun that skips
 // the finished steps, bad flags (exit 2) and a failing step that is named and leaves its work behind.
@@ -23,10 +23,11 @@ namespace fs = std::filesystem;
 const char* const kModels[] = {"parent_cpp_pda", "parent_vanilla", "finetuned_cpp_pda", "finetuned_vanilla"};
 
 std::string script(const std::string& env, const std::string& args) {
-  // Small sizes: 8 s + 2 x 4 s of bags at 4 Hz, batch 4, validation every 2 steps.
-  return "TRAIN_ROOMS=1 TRAIN_SECONDS=8 TEST_SECONDS=4 RATE=4 WIDTH=64 HEIGHT=48 BATCH=4 VAL_EVERY=2 NICE=0 "
+  // Small sizes: 6 s + 2 x 3 s of bags at 4 Hz, batch 4, 2 steps with one validation, one thread (on a
+  // busy machine one LibTorch thread is the faster choice). About 40 s on an idle 2-core machine.
+  return "TRAIN_ROOMS=1 TRAIN_SECONDS=6 TEST_SECONDS=3 RATE=4 WIDTH=64 HEIGHT=48 BATCH=4 VAL_EVERY=2 NICE=0 "
          "PADEPTH=" + std::string(PADEPTH_EXE) + " " + env + " " + std::string(PADEPTH_SOURCE_DIR) +
-         "/scripts/mount_transfer.sh --steps 3 --seed 2 --threads 2 " + args;
+         "/scripts/mount_transfer.sh --steps 2 --seed 2 --threads 1 " + args;
 }
 
 json readJson(const std::string& path) {
@@ -46,7 +47,7 @@ TEST(MountTransfer, SmallRunWritesTheJsonWithEveryModelScoredOnEveryBag) {
   EXPECT_EQ(keys, (std::set<std::string>{"mount_a", "mount_b", "steps", "models"})) << j.dump(1);
   EXPECT_EQ(j["mount_a"], json::array({0.45, 90.0}));
   EXPECT_EQ(j["mount_b"], json::array({0.9, 70.0}));
-  EXPECT_EQ(j["steps"], 3);
+  EXPECT_EQ(j["steps"], 2);
   ASSERT_TRUE(j["models"].is_object());
   EXPECT_EQ(j["models"].size(), 4u);
   for (const char* name : kModels) {
@@ -70,7 +71,7 @@ TEST(MountTransfer, SmallRunWritesTheJsonWithEveryModelScoredOnEveryBag) {
     const json e = readJson(out + "/work/evals/test_" + std::string(mount) + "/metrics.json");
     ASSERT_EQ(e["models"].size(), 4u);
     const long long frames = e["models"][0]["counts"]["frames_scored"].get<long long>();
-    EXPECT_GT(frames, 5) << mount;
+    EXPECT_GE(frames, 8) << mount;
     for (const json& m : e["models"]) {
       EXPECT_EQ(m["counts"]["frames_scored"].get<long long>(), frames) << m["label"];
       const std::string label = m["label"].get<std::string>();
@@ -90,7 +91,10 @@ TEST(MountTransfer, SmallRunWritesTheJsonWithEveryModelScoredOnEveryBag) {
   // A rerun of the same command skips every finished step and writes the same JSON.
   const bagtest::CommandResult again = bagtest::runCommand(script("", "--out " + out + " --mount-b 0.9,70"));
   ASSERT_EQ(again.exit_code, 0) << again.output;
-  EXPECT_EQ(again.output.find("fine-tune"), std::string::npos) << again.output;
+  for (const char* started : {"] synth-bag ", "] bag-to-dataset ", "] fine-tune ", "] bag-eval "}) {
+    EXPECT_EQ(again.output.find(started), std::string::npos) << started << again.output;
+  }
+  EXPECT_NE(again.output.find("] report"), std::string::npos) << again.output;
   EXPECT_EQ(readJson(out + "/mount_transfer.json"), j);
   // Other flags on the same folder are refused (the work would mix two experiments).
   const bagtest::CommandResult other = bagtest::runCommand(script("", "--out " + out + " --mount-b 1.0,70"));
