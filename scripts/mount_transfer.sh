@@ -18,7 +18,7 @@
 # Usage: scripts/mount_transfer.sh --out DIR [--mount-a H,P] [--mount-b H,P] [--steps N] [--seed S]
 #                                  [--threads N]
 #   --out DIR       results folder (created); the work (bags, datasets, models, evaluations, logs) goes
-#                   to DIR/work/ and is kept (about 0.5 GB at the defaults; delete it when done)
+#                   to DIR/work/ and is kept (about 0.7 GB at the defaults; delete it when done)
 #   --mount-a H,P   the training mount, also tested: camera height above the floor (m, (0.05, 3)) and
 #                   pitch (deg, (0, 180), 90 = level). Default 0.45,90: a small ground robot
 #   --mount-b H,P   the changed mount. Default 1.2,65: a mast looking down
@@ -33,7 +33,8 @@
 # Resumption: rerun the same command. Every step writes under a temporary name and is skipped once its
 # output exists; a training stopped by SIGINT or SIGTERM checkpoints (MODEL.pt.ckpt) and resumes.
 # Failure: the script stops at the first failing step, names it and its log, keeps DIR/work and exits 1
-# (2 for bad flags). Defaults take about 20-30 min on 2 cores (docs/MOUNT_TRANSFER.md has the figures).
+# (2 for bad flags). The defaults take about 13 min of CPU: 13 min alone on a 2-core machine, longer when
+# it is shared (docs/MOUNT_TRANSFER.md has the figures).
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 PADEPTH="${PADEPTH:-$ROOT/devel/lib/pose_aware_depth/padepth}"

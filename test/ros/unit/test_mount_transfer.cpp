@@ -24,7 +24,8 @@ const char* const kModels[] = {"parent_cpp_pda", "parent_vanilla", "finetuned_cp
 
 std::string script(const std::string& env, const std::string& args) {
   // Small sizes: 6 s + 2 x 3 s of bags at 4 Hz, batch 4, 2 steps with one validation, one thread (on a
-  // busy machine one LibTorch thread is the faster choice). About 40 s on an idle 2-core machine.
+  // busy machine one LibTorch thread is the faster choice). Both tests took 100 s of wall time (22 s of CPU)
+  // on the 2-core development machine under a load average of 10.
   return "TRAIN_ROOMS=1 TRAIN_SECONDS=6 TEST_SECONDS=3 RATE=4 WIDTH=64 HEIGHT=48 BATCH=4 VAL_EVERY=2 NICE=0 "
          "PADEPTH=" + std::string(PADEPTH_EXE) + " " + env + " " + std::string(PADEPTH_SOURCE_DIR) +
          "/scripts/mount_transfer.sh --steps 2 --seed 2 --threads 1 " + args;
