@@ -84,6 +84,39 @@ set(PADEPTH_WARNINGS -Wall -Wextra -Wno-unused-parameter)
 # One folder per core module (src/core/<module>/, include/pose_aware_depth/core/<module>/; docs/ARCHITECTURE.md):
 # the folders are for people, the layer stays one library.
 file(GLOB_RECURSE PADEPTH_CORE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/core/*.cpp)
+# Furnished rooms (src/core/furniture/, docs/FURNISHED_ROOMS.md): Sweet Home 3D catalogues read with
+# libzip + Assimp and ray traced with Embree 3 (amd64 only). Optional: without those libraries only
+# furniture_unavailable.cpp is built, whose entry points say which Debian packages to install, and
+# everything else builds and behaves as before.
+option(PADEPTH_WITH_FURNITURE "Build the furnished-room generator when Embree 3, Assimp and libzip are found" ON)
+set(PADEPTH_FURNITURE_FOUND OFF)
+if(PADEPTH_WITH_FURNITURE AND CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+  find_package(embree 3 QUIET)
+  find_package(assimp QUIET)
+  # libzip by hand: Debian's libzip-config.cmake fails when the zip tools (zipcmp, ...) are absent.
+  find_path(PADEPTH_LIBZIP_INCLUDE_DIR zip.h)
+  find_library(PADEPTH_LIBZIP_LIBRARY zip)
+  if(embree_FOUND AND assimp_FOUND AND PADEPTH_LIBZIP_INCLUDE_DIR AND PADEPTH_LIBZIP_LIBRARY)
+    set(PADEPTH_FURNITURE_FOUND ON)
+    add_library(padepth_libzip INTERFACE)
+    target_include_directories(padepth_libzip INTERFACE ${PADEPTH_LIBZIP_INCLUDE_DIR})
+    target_link_libraries(padepth_libzip INTERFACE ${PADEPTH_LIBZIP_LIBRARY})
+  endif()
+endif()
+file(GLOB PADEPTH_FURNITURE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/core/furniture/*.cpp)
+list(REMOVE_ITEM PADEPTH_CORE_SOURCES ${PADEPTH_FURNITURE_SOURCES})
+set(PADEPTH_FURNITURE_STUB ${PROJECT_SOURCE_DIR}/src/core/furniture/furniture_unavailable.cpp)
+# Built either way: the --scenes words.
+list(APPEND PADEPTH_CORE_SOURCES ${PROJECT_SOURCE_DIR}/src/core/furniture/scene_source_kind.cpp)
+list(REMOVE_ITEM PADEPTH_FURNITURE_SOURCES ${PROJECT_SOURCE_DIR}/src/core/furniture/scene_source_kind.cpp)
+if(PADEPTH_FURNITURE_FOUND)
+  list(REMOVE_ITEM PADEPTH_FURNITURE_SOURCES ${PADEPTH_FURNITURE_STUB})
+  list(APPEND PADEPTH_CORE_SOURCES ${PADEPTH_FURNITURE_SOURCES})
+  message(STATUS "pose_aware_depth: furnished rooms on (Embree ${embree_VERSION}, Assimp ${assimp_VERSION}, libzip)")
+else()
+  list(APPEND PADEPTH_CORE_SOURCES ${PADEPTH_FURNITURE_STUB})
+  message(STATUS "pose_aware_depth: furnished rooms off (needs libembree-dev, libassimp-dev, libzip-dev on amd64)")
+endif()
 add_library(pose_aware_depth_core ${PADEPTH_CORE_SOURCES})
 target_include_directories(pose_aware_depth_core PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
@@ -92,6 +125,10 @@ target_link_libraries(pose_aware_depth_core PUBLIC Eigen3::Eigen ${OpenCV_LIBS} 
 target_compile_options(pose_aware_depth_core PRIVATE ${PADEPTH_WARNINGS})
 target_compile_definitions(pose_aware_depth_core PUBLIC
   PADEPTH_VERSION="${pose_aware_depth_VERSION}")
+if(PADEPTH_FURNITURE_FOUND)
+  # Private: no public header of ours includes Embree, Assimp or libzip.
+  target_link_libraries(pose_aware_depth_core PRIVATE embree assimp::assimp padepth_libzip)
+endif()
 
 # ---------------------------------------------------------------------------------------------------
 # Layer 2: inference and training (LibTorch). Torch headers stay inside src/inference: the public
@@ -203,8 +240,19 @@ set_target_properties(padepth PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL
 # ---------------------------------------------------------------------------------------------------
 if(CATKIN_ENABLE_TESTING)
   file(GLOB_RECURSE PADEPTH_CORE_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/core/*.cpp)
+  if(NOT PADEPTH_FURNITURE_FOUND)
+    # Only the test of the "not built" message runs without the furniture libraries.
+    file(GLOB PADEPTH_FURNITURE_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/core/furniture/*.cpp)
+    list(REMOVE_ITEM PADEPTH_FURNITURE_TESTS ${PROJECT_SOURCE_DIR}/test/core/furniture/test_furniture_unavailable.cpp)
+    list(REMOVE_ITEM PADEPTH_CORE_TESTS ${PADEPTH_FURNITURE_TESTS})
+  endif()
   catkin_add_gtest(test_core ${PADEPTH_CORE_TESTS})
   target_link_libraries(test_core pose_aware_depth_core)
+  if(PADEPTH_FURNITURE_FOUND)
+    # The catalogue tests write their zip fixtures with libzip.
+    target_link_libraries(test_core padepth_libzip)
+    target_compile_definitions(test_core PRIVATE PADEPTH_WITH_FURNITURE=1)
+  endif()
   target_include_directories(test_core PRIVATE ${PROJECT_SOURCE_DIR}/test/core ${PROJECT_SOURCE_DIR}/test)
   target_compile_definitions(test_core PRIVATE
     PADEPTH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -339,6 +387,9 @@ endif()
 if(PADEPTH_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
   file(GLOB PADEPTH_BENCHES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/bench/bench_*.cpp)
+  if(NOT PADEPTH_FURNITURE_FOUND)
+    list(REMOVE_ITEM PADEPTH_BENCHES ${PROJECT_SOURCE_DIR}/bench/bench_furnished_render.cpp)
+  endif()
   foreach(src ${PADEPTH_BENCHES})
     get_filename_component(name ${src} NAME_WE)
     add_executable(${name} ${src})

@@ -6,6 +6,7 @@
 #include "pose_aware_depth/core/synth/pose_presets.h"
 #include "pose_report.h"
 #include "preset_flags.h"
+#include "scene_flags.h"
 
 namespace pose_aware_depth {
 namespace {
@@ -18,13 +19,15 @@ int runPoses(const std::vector<std::string>& args) {
   p.option("out", "FILE", "pose pool CSV to write", "", true);
   p.option("threads", "T", "worker threads, 0 = all cores (the pool does not depend on it)", "0");
   cli::addPresetFlags(p);
+  cli::addSceneFlags(p);
   p.epilog(
       "Every preset parameter can be overridden; angles in degrees, heights in metres. Cameras keep\n"
       "--clearance-m from walls, furniture, floor and ceiling, and stay below each room's ceiling\n"
       "minus --ceiling-margin-m. The CSV records the seed and all parameters in '# key=value' lines.\n\n"
       "example:\n"
       "  padepth poses --preset interiornet --count 20000 --seed 1 --out pool.csv\n"
-      "  padepth poses --preset scannet --count 5000 --seed 2 --roll-sd-deg 8 --out pool.csv");
+      "  padepth poses --preset scannet --count 5000 --seed 2 --roll-sd-deg 8 --out pool.csv\n"
+      "  padepth poses --scenes furniture --preset uniform --count 3000 --seed 4 --out furnished_pool.csv");
   if (!p.parse(args)) return 0;
   const PosePreset preset = cli::presetFromFlags(p);
   const int count = p.integer("count");
@@ -33,8 +36,15 @@ int runPoses(const std::vector<std::string>& args) {
   if (threads < 0) throw cli::UsageError("--threads must be >= 0");
   const std::uint64_t seed = cli::unsignedFlag(p, "seed");
   const SceneParams scene_params;
-  const std::vector<PoseSample> rows = generatePosePool(preset, count, seed, scene_params, threads);
-  writePosePoolCsv(p.str("out"), rows, makePosePoolMeta(preset, seed, count, scene_params));
+  const SceneSourceKind scenes = cli::sceneKindFromFlags(p);
+  const FurnishedScenesOptions furniture = cli::furnitureOptionsFromFlags(p);
+  std::shared_ptr<const FurnishedScenes> furnished;
+  if (scenes == SceneSourceKind::kFurniture) furnished = cli::openFurnishedScenes(furniture, false);
+  const std::vector<PoseSample> rows =
+      generatePosePool(preset, count, seed, cli::sceneSourceFor(scenes, seed, scene_params, furnished), threads);
+  PosePoolMeta meta = makePosePoolMeta(preset, seed, count, scene_params);
+  cli::recordSceneSource(scenes, furniture.params, &meta);
+  writePosePoolCsv(p.str("out"), rows, meta);
   std::cout << describePosePreset(preset) << "seed " << seed << "\n\n"
             << cli::poseReport(rows) << "\nwrote " << p.str("out") << "\n";
   return 0;

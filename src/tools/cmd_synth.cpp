@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <iostream>
 #include <mutex>
+#include <set>
 #include <sstream>
 #include <thread>
 
@@ -23,6 +24,7 @@
 #include "pose_aware_depth/core/synth/scene.h"
 #include "pose_aware_depth/core/training/subset_sampler.h"
 #include "preset_flags.h"
+#include "scene_flags.h"
 #include "synth_preview.h"
 
 namespace pose_aware_depth {
@@ -137,6 +139,7 @@ int runSynth(const std::vector<std::string>& args) {
   p.flag("overwrite", "write into a folder that already holds a dataset (files with the same names are replaced)");
   p.flag("quiet", "no progress bar");
   cli::addPresetFlags(p, false);
+  cli::addSceneFlags(p);
   p.epilog(
       "Frames keep the pool's row ids (rgb/NNNNNN.png, depth/NNNNNN.png). Depth is z-depth in millimetres\n"
       "(16-bit, 0 = invalid), RGB 8-bit; see docs/DATASET.md. splits/train.txt, val.txt and test.txt list\n"
@@ -146,13 +149,16 @@ int runSynth(const std::vector<std::string>& args) {
       "  padepth poses --preset interiornet --count 20000 --seed 1 --out pool.csv\n"
       "  padepth subset --pool pool.csv --kind uniform --count 5000 --seed 2 --out subset.csv\n"
       "  padepth synth --poses subset.csv --out data/uniform --preview sheet.png\n"
-      "  padepth synth --preset scannet --count 2000 --seed 3 --noise 2 --out data/scannet");
+      "  padepth synth --preset scannet --count 2000 --seed 3 --noise 2 --out data/scannet\n"
+      "  padepth synth --scenes furniture --preset uniform --count 50 --seed 1 --out data/furnished");
   if (!p.parse(args)) return 0;
   int realism_bits = 0;
   bool realism_ao = false;
   std::vector<std::string> realism_names;
   parseRealism(p.str("realism"), &realism_bits, &realism_ao, &realism_names);
 
+  SceneSourceKind scenes = cli::sceneKindFromFlags(p);
+  FurnishedScenesOptions furniture_options = cli::furnitureOptionsFromFlags(p);
   const bool from_pool = p.isSet("poses");
   if (from_pool == p.isSet("preset"))
     throw cli::UsageError("give exactly one of --poses FILE or --preset NAME (with --count)");
@@ -199,14 +205,30 @@ int runSynth(const std::vector<std::string>& args) {
                 << "the added objects (draw the pool with the same options, or use --preset)\n";
     }
     if (p.isSet("realism")) scene_params.realism = realism_bits;
+    // The pool's rooms decide; a --scenes that names others is a mistake worth a warning.
+    const SceneSourceKind pool_scenes = cli::poolSceneSource(pool_meta, &furniture_options.params, p.str("poses"));
+    if (p.isSet("scenes") && scenes != pool_scenes)
+      std::cerr << "padepth synth: warning: " << p.str("poses") << " was drawn in " << sceneSourceKindName(pool_scenes)
+                << " rooms; rendering those, not --scenes " << sceneSourceKindName(scenes) << "\n";
+    scenes = pool_scenes;
     source = {{"kind", "pose pool"}, {"path", fs::absolute(p.str("poses")).string()}};
-  } else {
+  }
+  std::shared_ptr<const FurnishedScenes> furnished;
+  if (scenes == SceneSourceKind::kFurniture) {
+    if (realism_bits || realism_ao)
+      throw cli::UsageError("--realism applies to procedural rooms; furnished rooms have their own materials and "
+                            "ray-traced occlusion");
+    furnished = cli::openFurnishedScenes(furniture_options, p.on("quiet"));
+  }
+  if (!from_pool) {
     const PosePreset preset = cli::presetFromFlags(p);
     scene_params.realism = realism_bits;  // cameras are placed clear of the added objects
     const int count = p.integer("count");
     if (count < 1) throw cli::UsageError("--count must be >= 1");
-    rows = generatePosePool(preset, count, scene_seed, scene_params, threads);
+    rows = generatePosePool(preset, count, scene_seed, cli::sceneSourceFor(scenes, scene_seed, scene_params, furnished),
+                            threads);
     pool_meta = makePosePoolMeta(preset, scene_seed, count, scene_params);
+    cli::recordSceneSource(scenes, furniture_options.params, &pool_meta);
     source = {{"kind", "preset"}, {"preset", preset.name}, {"description", describePosePreset(preset)}};
   }
   if (rows.empty()) throw InputError(p.str("poses") + ": the pose pool has no rows");
@@ -224,16 +246,26 @@ int runSynth(const std::vector<std::string>& args) {
   std::atomic<std::size_t> next{0}, done{0}, not_free{0};
   std::mutex error_mutex;
   std::string first_error;
+  std::set<int> models_used;
   auto worker = [&]() {
     int cached_scene = -1;
     Scene scene;
+    std::shared_ptr<const FurnishedRoomScene> room;
     for (;;) {
       const std::size_t i = next.fetch_add(1);
       if (i >= rows.size()) return;
       try {
         const PoseSample& row = rows[i];
         if (row.scene_id != cached_scene) {
-          scene = makeScene(scene_seed, row.scene_id, scene_params);
+          if (furnished) {
+            room = furnished->prepare(furnished->room(scene_seed, row.scene_id));
+            scene = room->room().proxy;
+            const std::vector<int> used = modelsUsed(room->room());
+            std::lock_guard<std::mutex> lock(error_mutex);
+            models_used.insert(used.begin(), used.end());
+          } else {
+            scene = makeScene(scene_seed, row.scene_id, scene_params);
+          }
           cached_scene = row.scene_id;
         }
         RenderOptions o = ropt;
@@ -241,7 +273,7 @@ int runSynth(const std::vector<std::string>& args) {
         const Eigen::Isometry3d T = row.worldFromCamera();
         // A camera outside the room or inside furniture renders nonsense: count them for a warning.
         if (!isCameraPositionFree(scene, row.position, 0.0)) ++not_free;
-        const RenderedFrame f = renderFrame(scene, k, T, o);
+        const RenderedFrame f = furnished ? furnished->render(*room, k, T, o) : renderFrame(scene, k, T, o);
         writeFrameImages(out, row.id, f.rgb, f.depth, png_level);
         records[i] = makeFrameRecord(row.id, row.scene_id, k, T);
       } catch (const std::exception& e) {
@@ -311,6 +343,13 @@ int runSynth(const std::vector<std::string>& args) {
                   {"test_scenes", split.test}, {"files", {"splits/train.txt", "splits/val.txt", "splits/test.txt"}}}},
       {"depth", "z-depth, uint16 millimetres, 0 = invalid"},
       {"rgb", "8-bit RGB, gamma 2.2"}};
+  if (furnished) {
+    // Only for furnished rooms, so procedural datasets keep their meta.json (and id).
+    meta["scene_source"] = "furniture";
+    meta["furniture"] = cli::furnitureMetaJson(*furnished, models_used);
+    meta["render"]["ambient_occlusion_rays"] = FurnishedRenderOptions{}.ambient_occlusion_rays;
+    meta["render"]["auto_exposure"] = FurnishedRenderOptions{}.auto_exposure;
+  }
   if (!realism_names.empty()) {
     // Only with options on, so datasets rendered with today's look keep their meta.json (and id).
     meta["scene_params"]["realism"] = scene_params.realism;

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "pose_aware_depth/core/base/error.h"
+#include "pose_aware_depth/core/synth/pixel_encoding.h"
 #include "pose_aware_depth/core/synth/render.h"
 #include "scene_intersect.h"
 #include "scene_rng.h"
@@ -127,45 +128,6 @@ Tiles buildTiles(const Scene& scene, const Projector& proj, const CameraIntrinsi
   return t;
 }
 
-/// Linear [0, 1] -> 8-bit with a 2.2 gamma, quantised input (4096 steps), as floats for the noise path.
-struct GammaLut {
-  std::array<float, 4096> level;
-  std::array<std::uint8_t, 4096> byte;
-  GammaLut() {
-    for (int i = 0; i < 4096; ++i) {
-      level[i] = static_cast<float>(255.0 * std::pow(i / 4095.0, 1.0 / 2.2));
-      byte[i] = static_cast<std::uint8_t>(std::lround(level[i]));
-    }
-  }
-};
-
-/// Standard normal quantiles at (i + 0.5) / 4096 (tails cut at about 3.5 sigma), by bisection on erfc
-/// so the table is exact to double precision and identical on every run.
-struct GaussTable {
-  std::array<float, 4096> q;
-  GaussTable() {
-    for (int i = 0; i < 4096; ++i) {
-      const double p = (i + 0.5) / 4096.0;
-      double lo = -8.0, hi = 8.0;
-      for (int it = 0; it < 80; ++it) {
-        const double mid = 0.5 * (lo + hi);
-        const double cdf = 0.5 * std::erfc(-mid / std::sqrt(2.0));
-        (cdf < p ? lo : hi) = mid;
-      }
-      q[i] = static_cast<float>(0.5 * (lo + hi));
-    }
-  }
-};
-
-const GammaLut& gammaLut() {
-  static const GammaLut lut;
-  return lut;
-}
-const GaussTable& gaussTable() {
-  static const GaussTable table;
-  return table;
-}
-
 void validatePose(const Eigen::Isometry3d& T) {
   const Eigen::Matrix3d R = T.linear();
   if (!R.allFinite() || !T.translation().allFinite())
@@ -237,10 +199,7 @@ struct RenderJob {
   void renderTileRow(int ty) const {
     const Scene& sc = *scene;
     const double ceiling = sceneCeilingHeight(sc);
-    const GammaLut& lut = gammaLut();
-    const GaussTable& gauss = gaussTable();
-    const bool noisy = opt.noise_sigma > 0.0;
-    const float sigma = static_cast<float>(opt.noise_sigma);
+    const PixelEncoder encoder(opt.noise_sigma, noise_key);
     const float exposure = static_cast<float>(opt.exposure) * sc.exposure;  // room exposure: 1 unless realism
     // d(u, v) = R (x_u, y_v, 1) = base + x_u * ex + y_v * ey.
     const Eigen::Vector3d ex = R.col(0), ey = R.col(1), base = R.col(2);
@@ -336,22 +295,7 @@ struct RenderJob {
             }
           }
           colour *= exposure;
-          std::array<int, 3> idx;
-          for (int c = 0; c < 3; ++c) {
-            const float x = std::min(std::max(colour[c], 0.0f), 1.0f);
-            idx[c] = static_cast<int>(x * 4095.0f + 0.5f);
-          }
-          if (!noisy) {
-            for (int c = 0; c < 3; ++c) px[c] = lut.byte[idx[c]];
-          } else {
-            const std::uint64_t pixel = static_cast<std::uint64_t>(v) * k.width + u;
-            const std::uint64_t h = scene_detail::mix64(noise_key ^ (pixel * 0xD6E8FEB86659FD93ull));
-            for (int c = 0; c < 3; ++c) {
-              const float g = gauss.q[(h >> (12 * c)) & 4095u];
-              const float val = std::nearbyint(lut.level[idx[c]] + sigma * g);
-              px[c] = static_cast<std::uint8_t>(std::min(255.0f, std::max(0.0f, val)));
-            }
-          }
+          encoder.encode(colour, static_cast<std::uint64_t>(v) * k.width + u, px);
         }
       }
     }
@@ -381,8 +325,7 @@ RenderedFrame renderFrame(const Scene& scene, const CameraIntrinsics& intrinsics
   const Tiles tiles = buildTiles(scene, proj, intrinsics);
 
   RenderJob job{&scene, intrinsics, R, o, &tiles, options,
-                scene_detail::hashKey(scene.dataset_seed, static_cast<std::uint64_t>(scene.scene_id),
-                                      options.frame_id, 0x5E4503ull),
+                renderNoiseKey(scene.dataset_seed, scene.scene_id, options.frame_id),
                 &out.rgb, &out.depth};
 
   int threads = options.threads;

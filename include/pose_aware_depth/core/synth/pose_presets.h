@@ -95,4 +95,13 @@ double samplePoseDistribution(const PoseDistribution& dist, double lo, double hi
 std::vector<PoseSample> generatePosePool(const PosePreset& preset, int count, std::uint64_t seed,
                                          const SceneParams& scene_params = {}, int threads = 0);
 
+/// The room of a scene id as the pose presets see it. Rooms other than makeScene's give a Scene
+/// with their footprint, walls and obstacle boxes (a furnished room's proxy, furnished_room.h).
+/// Called from several threads at once; must be a pure function of the scene id.
+using SceneSource = std::function<Scene(int scene_id)>;
+/// The same rows as above, drawn in the rooms of `scenes` (the overload above is this one with
+/// scenes = makeScene(seed, id, scene_params)).
+std::vector<PoseSample> generatePosePool(const PosePreset& preset, int count, std::uint64_t seed,
+                                         const SceneSource& scenes, int threads = 0);
+
 }  // namespace pose_aware_depth
