@@ -26,7 +26,7 @@
 namespace pose_aware_depth {
 
 struct FurnishedRenderOptions {
-  int ambient_occlusion_rays = 4;    ///< per pixel; 0: none
+  int ambient_occlusion_rays = 2;    ///< per pixel; 0: none
   double ambient_occlusion_m = 0.5;  ///< AO ray length
   bool shadows = true;               ///< shadow rays to the lights that have them
   bool auto_exposure = true;         ///< scale the frame's mean linear brightness to 0.2 first
