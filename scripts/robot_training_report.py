@@ -101,6 +101,10 @@ def pitch_tables(work):
     return out
 
 
+TEST_LABELS = {"natural": "Natural", "uniform": "Uniform", "natural_furniture": "Natural (furnished)",
+               "uniform_furniture": "Uniform (furnished)"}
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--work", required=True)
@@ -128,6 +132,14 @@ def main():
                "Uniform test = `--preset uniform --count %s --seed 24`, every frame.\n"
                % (cfg.get("N_NATURAL", "?"), flags, cfg.get("N_UNIFORM", "?"), flags, cfg.get("N_TEST", "?"),
                   cfg.get("N_TEST", "?")))
+    if cfg.get("SCENES", "procedural") != "procedural":
+        out.append("Rooms (SCENES=%s, docs/FURNISHED_ROOMS.md): %s. The furnished test sets are the same presets "
+                   "and seeds rendered with `--scenes furniture` (Natural (furnished), Uniform (furnished)).\n"
+                   % (cfg["SCENES"], "the Natural and Uniform sets above rendered in furnished rooms instead "
+                      "(`--scenes furniture %s`, without the procedural realism flags)" % cfg.get("FURNITURE_SYNTH_FLAGS", "")
+                      if cfg["SCENES"] == "furniture" else
+                      "each training set is the procedural one above and the same preset and seed rendered in "
+                      "furnished rooms (`--scenes furniture %s`), merged" % cfg.get("FURNITURE_SYNTH_FLAGS", "")))
 
     out.append("## Progress\n")
     out.append("| model | state | step / planned | best validation (step) | inputs/s | wall time so far |")
@@ -178,17 +190,24 @@ def main():
     rows = []
     for p in sorted(glob.glob(os.path.join(work, "evals", "interim", "*.json"))):
         name = os.path.basename(p)[:-5]
-        mm = re.match(r"(.*)--uniform_test--range_1_10--best_(\d+)$", name)
+        mm = re.match(r"(.*)--(uniform|uniform_furniture)_test--range_1_10--best_(\d+)$", name)
         if not mm:
             continue
         v, j = metric(p)
         d1, _ = metric(p, "delta1")
-        rows.append((mm.group(1), int(mm.group(2)), v, d1))
-    if rows:
+        rows.append((mm.group(1), int(mm.group(3)), mm.group(2), v, d1))
+    furnished = any(r[2] != "uniform" for r in rows)
+    if rows and not furnished:
         out.append("| model | best step | AbsRel | delta1 |")
         out.append("|---|---|---|---|")
         for r in sorted(rows):
-            out.append("| `%s` | %d | %s | %s |" % (r[0], r[1], fmt(r[2]), fmt(r[3])))
+            out.append("| `%s` | %d | %s | %s |" % (r[0], r[1], fmt(r[3]), fmt(r[4])))
+        out.append("")
+    elif rows:
+        out.append("| model | best step | test | AbsRel | delta1 |")
+        out.append("|---|---|---|---|---|")
+        for r in sorted(rows):
+            out.append("| `%s` | %d | %s | %s | %s |" % (r[0], r[1], TEST_LABELS[r[2]], fmt(r[3]), fmt(r[4])))
         out.append("")
     else:
         out.append("None yet.\n")
@@ -200,14 +219,14 @@ def main():
     any_final = False
     table = ["| model | test | range | AbsRel | RMSE (m) | delta1 |", "|---|---|---|---|---|---|"]
     for m in DEPTH_MODELS:
-        for ts in ("natural", "uniform"):
+        for ts in ("natural", "uniform", "natural_furniture", "uniform_furniture"):
             for tag, label in (("range_1_10", "1-10 m"), ("range_0.25_1", "0.25-1 m"), ("range_0.25_10", "0.25-10 m")):
                 p = os.path.join(work, "evals", "%s--%s_test--%s.json" % (m, ts, tag))
                 v, j = metric(p)
                 if v is None and j is None:
                     continue
                 any_final = True
-                table.append("| `%s` | %s | %s | %s | %s | %s |" % (m, ts.capitalize(), label, fmt(v),
+                table.append("| `%s` | %s | %s | %s | %s | %s |" % (m, TEST_LABELS[ts], label, fmt(v),
                                                                      fmt(metric(p, "rmse")[0]), fmt(metric(p, "delta1")[0])))
     out.extend(table if any_final else ["None yet (a model is scored when its training is done).\n"])
     out.append("")

@@ -9,7 +9,9 @@
 #                     cycles: quality_cpp_pda.stage1 (STEPS_QUALITY steps with stage 2's schedule), then
 #                     quality_cpp_pda from its weights (STEPS_QUALITY2 steps from QUALITY2_LR)
 #   pose_regressor    posenet base 16, 160x120, on Natural + Uniform poses (train-pose --pda)
-# Data: padepth synth --realism all (every generator realism option). Recipe of the depth models, in
+# Data: padepth synth --realism all (every generator realism option) in procedural rooms, or rooms
+# furnished with catalogue models (SCENES=furniture), or both merged (SCENES=both; docs/FURNISHED_ROOMS.md).
+# Recipe of the depth models, in
 # two stages, each the best weights by validation:
 #   stage 1 (MODEL.stage1.pt): from scratch on Natural train (selected by Natural val), cosine decay
 #     from 1e-3 over STAGE1_HORIZON steps after a 300-step warm-up, stopped after STAGE1_STEPS;
@@ -36,7 +38,13 @@
 #   --dry-run       print the plan and the commands, run nothing
 # Environment: PADEPTH (default devel/lib/pose_aware_depth/padepth), NICE (default 19), and the sizes
 # below (STAGE1_*, STAGE2_*, STEPS_QUALITY, STEPS_QUALITY2, QUALITY2_LR, STEPS_POSE, QUALITY_W, QUALITY_H, ARCH, N_NATURAL,
-# N_UNIFORM, VAL_EVERY, SYNTH_FLAGS, PDA_SCHEME): a work folder records them (config.txt) and refuses other ones.
+# N_UNIFORM, VAL_EVERY, SYNTH_FLAGS, PDA_SCHEME, SCENES, FURNITURE_SYNTH_FLAGS): a work folder records them
+# (config.txt) and refuses other ones.
+# SCENES=procedural (default) | furniture | both: the rooms of the training data. furniture renders
+# Natural and Uniform in furnished rooms (padepth synth --scenes furniture FURNITURE_SYNTH_FLAGS; the
+# procedural realism flags do not apply there); both trains on the procedural and the furnished sets
+# merged. With furniture or both, every depth model is also evaluated on furnished Natural and Uniform
+# test sets (seeds 23 and 24), and the interim figure is taken on the furnished Uniform test as well.
 #
 # Resumption: run the same command again. Datasets are kept, a training without MODEL.pt.done resumes
 # from MODEL.pt.ckpt (written after every epoch and on SIGINT / SIGTERM), evaluations whose JSON exists
@@ -103,6 +111,9 @@ N_UNIFORM="${N_UNIFORM:-2400}"            # uniform preset, seed 22
 N_TEST="${N_TEST:-600}"                   # each test set: interiornet seed 23, uniform seed 24, defaults
 VAL_EVERY="${VAL_EVERY:-500}"
 SYNTH_FLAGS="${SYNTH_FLAGS---realism all}"  # generator realism (docs/TRAINING.md); SYNTH_FLAGS= for none
+SCENES="${SCENES:-procedural}"              # procedural | furniture | both (the rooms of the training data)
+FURNITURE_SYNTH_FLAGS="${FURNITURE_SYNTH_FLAGS-}"  # extra synth flags of the furnished sets, e.g. --furniture-density 1.5
+case "$SCENES" in procedural|furniture|both) ;; *) echo "train_robot_models: SCENES must be procedural, furniture or both" >&2; exit 2 ;; esac
 WARMUP=300; LR=1e-3; LR_MIN_FACTOR=0.01; SEED=1
 RECIPE=(--depth-range 0.25,10 --depth-normalisation log --photometric all --lr-schedule cosine)
 STAGE1_LR=(--warmup-steps "$WARMUP" --lr "$LR" --lr-min-factor "$LR_MIN_FACTOR")
@@ -114,12 +125,23 @@ config_text() {
            LR_MIN_FACTOR SEED PDA_SCHEME STEPS_QUALITY2 QUALITY2_LR; do
     printf '%s=%s\n' "$v" "${!v}"
   done
+  # Only furnished runs name their rooms, so that procedural work folders keep their config.txt.
+  if [ "$SCENES" != procedural ]; then
+    printf 'SCENES=%s\nFURNITURE_SYNTH_FLAGS=%s\n' "$SCENES" "$FURNITURE_SYNTH_FLAGS"
+  fi
 }
 
 WORK="$(realpath -m "$WORK")"
 DATA_NAT="$WORK/data/natural"; DATA_UNI="$WORK/data/uniform"   # training data (realism on)
+DATA_NAT_F="$WORK/data/natural_furniture"; DATA_UNI_F="$WORK/data/uniform_furniture"  # furnished rooms
+case "$SCENES" in
+  furniture) DATA_NAT_TRAIN="$DATA_NAT_F"; DATA_UNI_TRAIN="$DATA_UNI_F" ;;
+  both) DATA_NAT_TRAIN="$WORK/data/natural_both"; DATA_UNI_TRAIN="$WORK/data/uniform_both" ;;
+  *) DATA_NAT_TRAIN="$DATA_NAT"; DATA_UNI_TRAIN="$DATA_UNI" ;;
+esac
 DATA_BOTH="$WORK/data/natural_uniform"                          # the two merged (stage 2, pose regressor)
 TEST_NAT="$WORK/data/natural_test"; TEST_UNI="$WORK/data/uniform_test"  # test sets: synth's defaults
+TEST_NAT_F="$WORK/data/natural_furniture_test"; TEST_UNI_F="$WORK/data/uniform_furniture_test"
 MODELS="$WORK/models"; LOGS="$WORK/logs"; EVALS="$WORK/evals"; RUN="$WORK/run"
 say() { echo "[train_robot_models $(date +%H:%M:%S)] $*" >&2; [ "$DRY" = 1 ] || echo "$(date -u +%FT%TZ) $*" >> "$LOGS/progress.log"; }
 collect() {
@@ -168,17 +190,37 @@ make_data() {  # dir preset count seed [synth flags...]
     mv "$dir.tmp" "$dir"
   fi
 }
-# shellcheck disable=SC2086
-make_data "$DATA_NAT" interiornet "$N_NATURAL" 21 $SYNTH_FLAGS
-# shellcheck disable=SC2086
-make_data "$DATA_UNI" uniform "$N_UNIFORM" 22 $SYNTH_FLAGS
-if [ ! -f "$DATA_BOTH/frames.csv" ] || [ "$DRY" = 1 ]; then
-  say "merge Natural + Uniform -> $DATA_BOTH"
-  run "$PY" "$ROOT/scripts/merge_datasets.py" --out "$DATA_BOTH" "$DATA_NAT" "$DATA_UNI" || exit 1
+merge_data() {  # out sources...
+  local out="$1"; shift
+  if [ ! -f "$out/frames.csv" ] || [ "$DRY" = 1 ]; then
+    say "merge $* -> $out"
+    run "$PY" "$ROOT/scripts/merge_datasets.py" --out "$out" "$@" || exit 1
+  fi
+}
+if [ "$SCENES" != furniture ]; then
+  # shellcheck disable=SC2086
+  make_data "$DATA_NAT" interiornet "$N_NATURAL" 21 $SYNTH_FLAGS
+  # shellcheck disable=SC2086
+  make_data "$DATA_UNI" uniform "$N_UNIFORM" 22 $SYNTH_FLAGS
 fi
+if [ "$SCENES" != procedural ]; then
+  # shellcheck disable=SC2086
+  make_data "$DATA_NAT_F" interiornet "$N_NATURAL" 21 --scenes furniture $FURNITURE_SYNTH_FLAGS
+  # shellcheck disable=SC2086
+  make_data "$DATA_UNI_F" uniform "$N_UNIFORM" 22 --scenes furniture $FURNITURE_SYNTH_FLAGS
+fi
+if [ "$SCENES" = both ]; then
+  merge_data "$DATA_NAT_TRAIN" "$DATA_NAT" "$DATA_NAT_F"
+  merge_data "$DATA_UNI_TRAIN" "$DATA_UNI" "$DATA_UNI_F"
+fi
+merge_data "$DATA_BOTH" "$DATA_NAT_TRAIN" "$DATA_UNI_TRAIN"
 # The tests of the issue's targets: rendered with synth's defaults (today's look), rooms of other seeds.
 make_data "$TEST_NAT" interiornet "$N_TEST" 23
 make_data "$TEST_UNI" uniform "$N_TEST" 24
+if [ "$SCENES" != procedural ]; then
+  make_data "$TEST_NAT_F" interiornet "$N_TEST" 23 --scenes furniture
+  make_data "$TEST_UNI_F" uniform "$N_TEST" 24 --scenes furniture
+fi
 
 # ---- trainings --------------------------------------------------------------------------------------
 
@@ -204,7 +246,7 @@ stage2_batch() {  # mode
 train_depth() {  # name mode batch: stage 1 (batch frames) from scratch on Natural, stage 2 on Natural + Uniform
   local name="$1" mode="$2" batch="$3" b2
   read -r -a b2 <<< "$(stage2_batch "$mode")"
-  train_run "$name.stage1" --data "$DATA_NAT" --train-list splits/train.txt --val-list splits/val.txt \
+  train_run "$name.stage1" --data "$DATA_NAT_TRAIN" --train-list splits/train.txt --val-list splits/val.txt \
     --mode "$mode" --arch "$ARCH" --base 16 --poolings 3 --width 160 --height 120 --batch "$batch" \
     --max-steps "$STAGE1_STEPS" --lr-steps "$STAGE1_HORIZON" "${STAGE1_LR[@]}" || return $?
   train_run "$name" --data "$DATA_BOTH" --train-list splits/train.txt --val-list splits/val.txt \
@@ -249,9 +291,14 @@ train_pose() {
   [ "$DRY" = 1 ] || touch "$out.done"
 }
 
-eval_depth() {  # name testset(natural|uniform) range tag
+eval_depth() {  # name testset(natural|uniform|natural_furniture|uniform_furniture) range tag
   local name="$1" ts="$2" range="$3" tag="$4" data js
-  if [ "$ts" = natural ]; then data="$TEST_NAT"; else data="$TEST_UNI"; fi
+  case "$ts" in
+    natural) data="$TEST_NAT" ;;
+    natural_furniture) data="$TEST_NAT_F" ;;
+    uniform_furniture) data="$TEST_UNI_F" ;;
+    *) data="$TEST_UNI" ;;
+  esac
   js="$EVALS/$name--${ts}_test--$tag.json"
   [ -f "$js" ] && [ "$DRY" = 0 ] && return 0
   run "$PADEPTH" eval --model "$MODELS/$name.pt" --data "$data" --list splits/all.txt --depth-range "$range" \
@@ -259,9 +306,11 @@ eval_depth() {  # name testset(natural|uniform) range tag
   [ "$DRY" = 1 ] || mv "$js.tmp" "$js"
 }
 
+TEST_SETS=(natural uniform)
+[ "$SCENES" = procedural ] || TEST_SETS+=(natural_furniture uniform_furniture)
 final_evals() {  # name
   local ts
-  for ts in natural uniform; do
+  for ts in "${TEST_SETS[@]}"; do
     eval_depth "$1" "$ts" 1,10 range_1_10
     eval_depth "$1" "$ts" 0.25,1 range_0.25_1
     eval_depth "$1" "$ts" 0.25,10 range_0.25_10
@@ -270,19 +319,23 @@ final_evals() {  # name
 
 # Interim: the current best weights on the Uniform test over 1-10 m, named by the best step.
 interim_eval() {  # name
-  local name="$1" m="$MODELS/$1.pt" step js
+  local name="$1" m="$MODELS/$1.pt" step js ts data
   [ -f "$m" ] || return 0
   # The best step from the training log ("validation at step N: loss X  [best, saved ...]").
   step="$(grep -o 'validation at step [0-9]*: loss [^ ]*  \[best' "$LOGS/$name.log" 2>/dev/null | tail -1 |
           sed 's/validation at step \([0-9]*\).*/\1/')" || true
   [ -n "$step" ] || return 0
-  js="$EVALS/interim/$name--uniform_test--range_1_10--best_$step.json"
-  [ -f "$js" ] && return 0
-  mkdir -p "$EVALS/interim"
-  cp "$m" "$EVALS/interim/.$name.pt"   # the trainer may replace MODEL.pt while we score it
-  nice -n "$NICE" "$PADEPTH" eval --model "$EVALS/interim/.$name.pt" --data "$TEST_UNI" --list splits/all.txt \
-    --depth-range 1,10 --breakdown pitch --threads "$THREADS" --batch 8 --quiet --json "$js.tmp" >> "$LOGS/eval.log" 2>&1 \
-    && mv "$js.tmp" "$js" || say "interim eval of $name failed (see $LOGS/eval.log)"
+  for ts in uniform uniform_furniture; do
+    if [ "$ts" = uniform ]; then data="$TEST_UNI"; else data="$TEST_UNI_F"; fi
+    [ "$ts" = uniform_furniture ] && [ "$SCENES" = procedural ] && continue
+    js="$EVALS/interim/$name--${ts}_test--range_1_10--best_$step.json"
+    [ -f "$js" ] && continue
+    mkdir -p "$EVALS/interim"
+    cp "$m" "$EVALS/interim/.$name.pt"   # the trainer may replace MODEL.pt while we score it
+    nice -n "$NICE" "$PADEPTH" eval --model "$EVALS/interim/.$name.pt" --data "$data" --list splits/all.txt \
+      --depth-range 1,10 --breakdown pitch --threads "$THREADS" --batch 8 --quiet --json "$js.tmp" >> "$LOGS/eval.log" 2>&1 \
+      && mv "$js.tmp" "$js" || say "interim eval of $name on $ts failed (see $LOGS/eval.log)"
+  done
 }
 
 job() {  # kind name...
