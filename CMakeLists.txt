@@ -241,9 +241,9 @@ set_target_properties(padepth PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL
 if(CATKIN_ENABLE_TESTING)
   file(GLOB_RECURSE PADEPTH_CORE_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/core/*.cpp)
   if(NOT PADEPTH_FURNITURE_FOUND)
-    # Only the test of the "not built" message runs without the furniture libraries.
+    # Without the furniture libraries only the --scenes test runs (its message names the packages).
     file(GLOB PADEPTH_FURNITURE_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/core/furniture/*.cpp)
-    list(REMOVE_ITEM PADEPTH_FURNITURE_TESTS ${PROJECT_SOURCE_DIR}/test/core/furniture/test_furniture_unavailable.cpp)
+    list(REMOVE_ITEM PADEPTH_FURNITURE_TESTS ${PROJECT_SOURCE_DIR}/test/core/furniture/test_scenes_flag.cpp)
     list(REMOVE_ITEM PADEPTH_CORE_TESTS ${PADEPTH_FURNITURE_TESTS})
   endif()
   catkin_add_gtest(test_core ${PADEPTH_CORE_TESTS})

@@ -27,7 +27,7 @@ struct Fixture {
   Fixture() {
     scenes = pad::FurnishedScenes::open({});
     const std::uint64_t seed = 42;
-    rows = pad::generatePosePool(pad::posePreset("uniform"), 240, seed,
+    rows = pad::generatePosePoolIn(pad::posePreset("uniform"), 240, seed,
                                  [this](int s) { return scenes->room(42, s).proxy; }, 2);
     int max_scene = 0;
     for (const auto& r : rows) max_scene = std::max(max_scene, r.scene_id);

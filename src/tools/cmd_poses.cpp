@@ -41,7 +41,7 @@ int runPoses(const std::vector<std::string>& args) {
   std::shared_ptr<const FurnishedScenes> furnished;
   if (scenes == SceneSourceKind::kFurniture) furnished = cli::openFurnishedScenes(furniture, false);
   const std::vector<PoseSample> rows =
-      generatePosePool(preset, count, seed, cli::sceneSourceFor(scenes, seed, scene_params, furnished), threads);
+      generatePosePoolIn(preset, count, seed, cli::sceneSourceFor(scenes, seed, scene_params, furnished), threads);
   PosePoolMeta meta = makePosePoolMeta(preset, seed, count, scene_params);
   cli::recordSceneSource(scenes, furniture.params, &meta);
   writePosePoolCsv(p.str("out"), rows, meta);

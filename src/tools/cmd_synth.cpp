@@ -225,7 +225,7 @@ int runSynth(const std::vector<std::string>& args) {
     scene_params.realism = realism_bits;  // cameras are placed clear of the added objects
     const int count = p.integer("count");
     if (count < 1) throw cli::UsageError("--count must be >= 1");
-    rows = generatePosePool(preset, count, scene_seed, cli::sceneSourceFor(scenes, scene_seed, scene_params, furnished),
+    rows = generatePosePoolIn(preset, count, scene_seed, cli::sceneSourceFor(scenes, scene_seed, scene_params, furnished),
                             threads);
     pool_meta = makePosePoolMeta(preset, scene_seed, count, scene_params);
     cli::recordSceneSource(scenes, furniture_options.params, &pool_meta);

@@ -66,7 +66,10 @@ AssetLibrary loadAssetLibrary(const std::vector<std::string>& paths, const Asset
     const Catalogue& cat = lib.catalogues[c];
     for (std::size_t i = 0; i < cat.entries.size(); ++i) {
       const FurnitureRole role = classifyFurniture(cat.entries[i]);
-      if (role == FurnitureRole::kExcluded) {
+      // Sizes past the limit are skipped (and listed) whatever the role: a catalogue error, not a
+      // piece the rooms have no use for.
+      const double largest = std::max({cat.entries[i].width_m, cat.entries[i].depth_m, cat.entries[i].height_m});
+      if (role == FurnitureRole::kExcluded && !(largest > options.max_piece_size_m)) {
         ++lib.excluded;
         continue;
       }

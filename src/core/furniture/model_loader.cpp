@@ -15,6 +15,7 @@
 #include <cmath>
 #include <cstring>
 #include <map>
+#include <sstream>
 
 #include <Eigen/LU>
 #include <opencv2/imgcodecs.hpp>
@@ -145,8 +146,9 @@ bool loadModelFromZip(const ZipArchive& zip, const CatalogueEntry& e, const Asse
                       FurnitureModel* out, std::string* reason) {
   const double largest = std::max({e.width_m, e.depth_m, e.height_m});
   if (largest > options.max_piece_size_m) {
-    *reason = "catalogue size " + std::to_string(largest) + " m is above the limit of " +
-              std::to_string(options.max_piece_size_m) + " m";
+    std::ostringstream m;
+    m << "catalogue size " << largest << " m is above the limit of " << options.max_piece_size_m << " m";
+    *reason = m.str();
     return false;
   }
   const std::string obj = ZipArchive::normalise(e.model);
@@ -157,7 +159,13 @@ bool loadModelFromZip(const ZipArchive& zip, const CatalogueEntry& e, const Asse
       obj, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_PreTransformVertices |
                aiProcess_SortByPType);
   if (!scene) {
-    *reason = "does not load (" + std::string(importer.GetErrorString()) + ")";
+    const std::string why = importer.GetErrorString();
+    // Assimp refuses an OBJ whose meshes have no faces before we see it.
+    if (why.find("No output meshes") != std::string::npos) {
+      *reason = "the mesh has no faces (" + why + ")";
+      return false;
+    }
+    *reason = "does not load (" + why + ")";
     if (!io->lastError().empty()) *reason += ": " + io->lastError();
     return false;
   }

@@ -23,7 +23,7 @@ bool insideAny(const std::vector<Eigen::AlignedBox2d>& rects, double x, double y
 
 RoomKind drawKind(SceneRng* rng, double area) {
   const double u = rng->uniform();
-  if (area < 9.0 && u < 0.3) return RoomKind::kBathroom;
+  if (area < 14.0 && u < 0.4) return RoomKind::kBathroom;
   if (u < 0.3) return RoomKind::kLiving;
   if (u < 0.5) return RoomKind::kBedroom;
   if (u < 0.68) return RoomKind::kKitchen;

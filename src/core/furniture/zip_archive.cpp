@@ -90,8 +90,10 @@ bool ZipArchive::read(const std::string& name, std::string* out, std::string* er
     if (r <= 0) break;
     done += static_cast<zip_uint64_t>(r);
   }
-  // The CRC is checked when the whole member has been read; a damaged member fails here.
-  const bool failed = done != st.size;
+  // libzip checks the CRC when a read reaches the member's end: one more read must return 0, not an
+  // error, or the member is damaged.
+  char probe;
+  const bool failed = done != st.size || zip_fread(f, &probe, 1) != 0;
   std::string why = failed ? zip_file_strerror(f) : "";
   zip_fclose(f);
   if (failed) {

@@ -246,11 +246,11 @@ double samplePoseDistribution(const PoseDistribution& d, double lo, double hi,
 
 std::vector<PoseSample> generatePosePool(const PosePreset& preset, int count, std::uint64_t seed,
                                          const SceneParams& scene_params, int threads) {
-  return generatePosePool(preset, count, seed, [&](int s) { return makeScene(seed, s, scene_params); }, threads);
+  return generatePosePoolIn(preset, count, seed, [&](int s) { return makeScene(seed, s, scene_params); }, threads);
 }
 
-std::vector<PoseSample> generatePosePool(const PosePreset& preset, int count, std::uint64_t seed,
-                                         const SceneSource& scenes, int threads) {
+std::vector<PoseSample> generatePosePoolIn(const PosePreset& preset, int count, std::uint64_t seed,
+                                           const SceneSource& scenes, int threads) {
   validatePosePreset(preset);
   if (count < 0) throw InputError("pose pool: count must be >= 0");
   std::vector<PoseSample> rows(static_cast<size_t>(count));

@@ -101,7 +101,7 @@ std::vector<PoseSample> generatePosePool(const PosePreset& preset, int count, st
 using SceneSource = std::function<Scene(int scene_id)>;
 /// The same rows as above, drawn in the rooms of `scenes` (the overload above is this one with
 /// scenes = makeScene(seed, id, scene_params)).
-std::vector<PoseSample> generatePosePool(const PosePreset& preset, int count, std::uint64_t seed,
-                                         const SceneSource& scenes, int threads = 0);
+std::vector<PoseSample> generatePosePoolIn(const PosePreset& preset, int count, std::uint64_t seed,
+                                           const SceneSource& scenes, int threads = 0);
 
 }  // namespace pose_aware_depth
