@@ -6,11 +6,14 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cstdlib>
+#include <filesystem>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <thread>
 
+#include "asset_cache.h"
 #include "model_loader.h"
 #include "pose_aware_depth/core/base/error.h"
 #include "zip_archive.h"
@@ -18,6 +21,25 @@
 namespace pose_aware_depth {
 
 using furniture_detail::ZipArchive;
+
+namespace {
+/// Pieces no room uses and that are not loaded. An indoor piece past the size limit is not one of
+/// them: it goes to the loader, which skips and lists it (a catalogue error).
+bool passedOver(const CatalogueEntry& e, const AssetLibraryOptions& o) {
+  if (classifyFurniture(e) != FurnitureRole::kExcluded) return false;
+  return !indoorCategory(e) || !(std::max({e.width_m, e.depth_m, e.height_m}) > o.max_piece_size_m);
+}
+}  // namespace
+
+std::string defaultFurnitureCacheDirectory() {
+  const char* env = std::getenv("PADEPTH_FURNITURE_CACHE");
+  if (env && *env) return std::string(env) == "off" ? "" : env;
+  const char* xdg = std::getenv("XDG_CACHE_HOME");
+  if (xdg && *xdg) return std::string(xdg) + "/pose_aware_depth/furniture";
+  const char* home = std::getenv("HOME");
+  if (home && *home) return std::string(home) + "/.cache/pose_aware_depth/furniture";
+  return "";
+}
 
 std::vector<int> AssetLibrary::modelsWithRole(FurnitureRole role) const {
   std::vector<int> out;
@@ -62,17 +84,27 @@ AssetLibrary loadAssetLibrary(const std::vector<std::string>& paths, const Asset
     FurnitureRole role;
   };
   std::vector<Job> jobs;
+  // Per catalogue: its models and skipped pieces from the cache, or jobs to load them.
+  std::vector<std::vector<FurnitureModel>> cached(lib.catalogues.size());
+  std::vector<std::vector<SkippedModel>> cached_skipped(lib.catalogues.size());
+  std::vector<char> from_cache(lib.catalogues.size(), 0);
+  std::vector<std::string> cache_paths(lib.catalogues.size());
   for (std::size_t c = 0; c < lib.catalogues.size(); ++c) {
     const Catalogue& cat = lib.catalogues[c];
-    for (std::size_t i = 0; i < cat.entries.size(); ++i) {
-      const FurnitureRole role = classifyFurniture(cat.entries[i]);
-      // Sizes past the limit are skipped (and listed) whatever the role: a catalogue error, not a
-      // piece the rooms have no use for.
-      const double largest = std::max({cat.entries[i].width_m, cat.entries[i].depth_m, cat.entries[i].height_m});
-      if (role == FurnitureRole::kExcluded && !(largest > options.max_piece_size_m)) {
-        ++lib.excluded;
+    for (const CatalogueEntry& e : cat.entries)
+      if (passedOver(e, options)) ++lib.excluded;
+    if (!options.cache_dir.empty()) {
+      cache_paths[c] = furniture_detail::assetCachePath(options.cache_dir, cat, options);
+      if (!cache_paths[c].empty() &&
+          furniture_detail::readAssetCache(cache_paths[c], static_cast<int>(c), &cached[c], &cached_skipped[c])) {
+        from_cache[c] = 1;
+        ++lib.cached_catalogues;
         continue;
       }
+    }
+    for (std::size_t i = 0; i < cat.entries.size(); ++i) {
+      const FurnitureRole role = classifyFurniture(cat.entries[i]);
+      if (passedOver(cat.entries[i], options)) continue;
       jobs.push_back({static_cast<int>(c), static_cast<int>(i), role});
     }
   }
@@ -114,14 +146,38 @@ AssetLibrary loadAssetLibrary(const std::vector<std::string>& paths, const Asset
   worker();
   for (auto& t : pool) t.join();
 
-  for (std::size_t j = 0; j < jobs.size(); ++j) {
-    if (ok[j]) {
-      lib.models.push_back(std::move(results[j]));
+  // In catalogue order: cached catalogues as read, loaded ones in job order (then cached for next time).
+  std::size_t j = 0;
+  for (std::size_t c = 0; c < lib.catalogues.size(); ++c) {
+    if (from_cache[c]) {
+      for (FurnitureModel& m : cached[c]) lib.models.push_back(std::move(m));
+      for (SkippedModel& sk : cached_skipped[c]) lib.skipped.push_back(std::move(sk));
       continue;
     }
-    const Catalogue& cat = lib.catalogues[static_cast<std::size_t>(jobs[j].catalogue)];
-    const CatalogueEntry& e = cat.entries[static_cast<std::size_t>(jobs[j].entry)];
-    lib.skipped.push_back({cat.info.file_name, e.name, e.model, reasons[j]});
+    const std::size_t first_model = lib.models.size();
+    std::vector<SkippedModel> skipped_here;
+    for (; j < jobs.size() && jobs[j].catalogue == static_cast<int>(c); ++j) {
+      if (ok[j]) {
+        lib.models.push_back(std::move(results[j]));
+        continue;
+      }
+      const Catalogue& cat = lib.catalogues[c];
+      const CatalogueEntry& e = cat.entries[static_cast<std::size_t>(jobs[j].entry)];
+      skipped_here.push_back({cat.info.file_name, e.name, e.model, reasons[j]});
+    }
+    if (!cache_paths[c].empty()) {
+      std::vector<const FurnitureModel*> ptrs;
+      for (std::size_t m = first_model; m < lib.models.size(); ++m) ptrs.push_back(&lib.models[m]);
+      furniture_detail::writeAssetCache(cache_paths[c], ptrs, skipped_here);
+      // Older files of this catalogue (other keys: a previous package or loader) go.
+      std::error_code ec;
+      const std::string stem = std::filesystem::path(lib.catalogues[c].info.file_name).stem().string() + "-";
+      for (const auto& f : std::filesystem::directory_iterator(options.cache_dir, ec)) {
+        const std::string n = f.path().filename().string();
+        if (n.rfind(stem, 0) == 0 && f.path() != cache_paths[c] && n.size() == stem.size() + 20) std::filesystem::remove(f.path(), ec);
+      }
+    }
+    for (SkippedModel& sk : skipped_here) lib.skipped.push_back(std::move(sk));
   }
   lib.load_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (lib.models.empty()) {

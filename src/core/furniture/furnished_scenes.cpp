@@ -27,7 +27,9 @@ std::shared_ptr<const FurnishedScenes> FurnishedScenes::open(const FurnishedScen
   const std::vector<std::string> files = findCatalogueFiles(s->impl_->dir);
   if (files.empty())
     throw InputError("no Sweet Home 3D furniture catalogue (*.sh3f) in " + s->impl_->dir + ": " + catalogueInstallHint());
-  s->impl_->library = loadAssetLibrary(files, options.library);
+  AssetLibraryOptions lo = options.library;
+  if (lo.cache_dir.empty()) lo.cache_dir = defaultFurnitureCacheDirectory();
+  s->impl_->library = loadAssetLibrary(files, lo);
   s->impl_->renderer.reset(new FurnitureRenderer(s->impl_->library));
   return s;
 }
@@ -70,7 +72,8 @@ std::string FurnishedScenes::loadSummary() const {
   std::ostringstream o;
   o << "furniture: " << lib.models.size() << " models (" << triangles / 1000 << " k triangles) from "
     << lib.catalogues.size() << " catalogues in " << impl_->dir << ", " << lib.skipped.size() << " skipped, "
-    << lib.excluded << " not used indoors, loaded in " << lib.load_seconds << " s";
+    << lib.excluded << " not used indoors, loaded in " << lib.load_seconds << " s ("
+    << lib.cached_catalogues << " of " << lib.catalogues.size() << " catalogues from the cache)";
   return o.str();
 }
 

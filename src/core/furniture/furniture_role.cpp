@@ -53,6 +53,11 @@ const char* furnitureRoleName(FurnitureRole role) {
   return "unknown";
 }
 
+bool indoorCategory(const CatalogueEntry& e) {
+  const std::string cat = lower(e.category);
+  return cat != "exterior" && cat != "vehicles" && cat != "staircases";
+}
+
 FurnitureRole classifyFurniture(const CatalogueEntry& e) {
   using R = FurnitureRole;
   const std::string cat = lower(e.category), name = lower(e.name), tags = lower(e.tags);
@@ -61,7 +66,7 @@ FurnitureRole classifyFurniture(const CatalogueEntry& e) {
   const double largest = std::max({w, d, h});
   const double footprint_max = std::max(w, d);
 
-  if (cat == "exterior" || cat == "vehicles" || cat == "staircases") return R::kExcluded;
+  if (!indoorCategory(e)) return R::kExcluded;
   if (largest > 4.0 || h > 2.6) return R::kExcluded;  // containers, escalators, horses and the like
 
   if (e.door_or_window || cat == "doors and windows") {

@@ -3,6 +3,7 @@
 // size in the piece's local frame, textures, and the bad inputs that skip a model with its name
 // (damaged zip, damaged member, no faces, non-finite vertices, a texture that does not decode, a piece
 // 40 m wide) while the rest still loads.
+#include <chrono>
 #include <fstream>
 
 #include <gtest/gtest.h>
@@ -212,6 +213,54 @@ TEST(FurnitureLibrary, SkipsBadModelsWithTheirNamesAndLoadsTheRest) {
   EXPECT_NE(reason["Missing model"].find("does not load"), std::string::npos) << reason["Missing model"];
   for (const SkippedModel& s : lib.skipped)
     if (s.name != "(whole catalogue)") EXPECT_EQ(s.catalogue, "t.sh3f");
+}
+
+TEST(FurnitureLibrary, CacheGivesTheSameLibraryAndIsRebuiltWhenStaleOrDamaged) {
+  const std::string dir = scratch("cache"), cache = dir + "/cache";
+  writeBoxCatalogue(dir + "/boxes.sh3f", roomSpecs());
+  AssetLibraryOptions o;
+  o.cache_dir = cache;
+  const AssetLibrary first = loadAssetLibrary({dir + "/boxes.sh3f"}, o);
+  EXPECT_EQ(first.cached_catalogues, 0);
+  const AssetLibrary second = loadAssetLibrary({dir + "/boxes.sh3f"}, o);
+  EXPECT_EQ(second.cached_catalogues, 1);
+  ASSERT_EQ(second.models.size(), first.models.size());
+  ASSERT_GT(first.models.size(), 20u);
+  for (std::size_t i = 0; i < first.models.size(); ++i) {
+    const FurnitureModel &a = first.models[i], &b = second.models[i];
+    EXPECT_EQ(a.entry, b.entry);
+    EXPECT_EQ(a.role, b.role);
+    EXPECT_EQ(a.support_top_m, b.support_top_m);
+    ASSERT_EQ(a.meshes.size(), b.meshes.size());
+    for (std::size_t k = 0; k < a.meshes.size(); ++k) {
+      EXPECT_EQ(a.meshes[k].positions, b.meshes[k].positions);
+      EXPECT_EQ(a.meshes[k].normals, b.meshes[k].normals);
+      EXPECT_EQ(a.meshes[k].uvs, b.meshes[k].uvs);
+      EXPECT_EQ(a.meshes[k].indices, b.meshes[k].indices);
+    }
+    ASSERT_EQ(a.textures.size(), b.textures.size());
+    for (std::size_t k = 0; k < a.textures.size(); ++k) EXPECT_EQ(a.textures[k].rgba, b.textures[k].rgba);
+    EXPECT_EQ(a.materials[0].diffuse, b.materials[0].diffuse);
+  }
+  std::vector<fs::path> files;
+  for (const auto& f : fs::directory_iterator(cache)) files.push_back(f.path());
+  ASSERT_EQ(files.size(), 1u);
+  // A truncated file is ignored and written again.
+  fs::resize_file(files[0], fs::file_size(files[0]) / 2);
+  EXPECT_EQ(loadAssetLibrary({dir + "/boxes.sh3f"}, o).cached_catalogues, 0);
+  EXPECT_EQ(loadAssetLibrary({dir + "/boxes.sh3f"}, o).cached_catalogues, 1);
+  // A changed catalogue (another package version) gets a new file; the old one goes.
+  std::vector<BoxSpec> specs = roomSpecs();
+  specs[2].w = 150;
+  writeBoxCatalogue(dir + "/boxes.sh3f", specs);
+  fs::last_write_time(dir + "/boxes.sh3f", fs::last_write_time(files[0]) + std::chrono::seconds(5));
+  const AssetLibrary changed = loadAssetLibrary({dir + "/boxes.sh3f"}, o);
+  EXPECT_EQ(changed.cached_catalogues, 0);
+  EXPECT_DOUBLE_EQ(changed.entry(changed.models[2]).width_m, 1.5);
+  std::size_t now = 0;
+  for (const auto& f : fs::directory_iterator(cache)) now += f.path() != files[0];
+  EXPECT_EQ(now, 1u);
+  EXPECT_FALSE(fs::exists(files[0]));
 }
 
 TEST(FurnitureLibrary, NoCatalogueIsAnErrorNamingTheDebianPackage) {

@@ -33,7 +33,8 @@ std::string bytes(const std::string& path) {
 TEST(FurnitureCli, SynthWritesACreditedDatasetTheSameForAnyThreadCount) {
   const std::string cat = scratch("cli_catalogue");
   writeBoxCatalogue(cat + "/boxes.sh3f", roomSpecs());
-  const std::string env = "PADEPTH_FURNITURE_DIR=" + cat;
+  // Its own model cache: the second and later runs read the models from it.
+  const std::string env = "PADEPTH_FURNITURE_DIR=" + cat + " PADEPTH_FURNITURE_CACHE=" + cat + "/cache";
   const std::string work = scratch("cli_work");
   const std::string pool = "--preset uniform --count 8 --frames-per-scene 4 --seed 3";
   const std::string common = pool + " --width 64 --height 48 --fx 50";
@@ -41,6 +42,7 @@ TEST(FurnitureCli, SynthWritesACreditedDatasetTheSameForAnyThreadCount) {
   ASSERT_EQ(run(env, "synth --scenes furniture " + common + " --threads 1 --out " + work + "/a", &log), 0) << log;
   ASSERT_EQ(run(env, "synth --scenes furniture " + common + " --threads 2 --quiet --out " + work + "/b", &log), 0) << log;
   ASSERT_EQ(run(env, "poses --scenes furniture " + pool + " --out " + work + "/pool.csv", &log), 0) << log;
+  EXPECT_NE(log.find("1 of 1 catalogues from the cache"), std::string::npos) << log;
   ASSERT_EQ(run(env, "synth --poses " + work + "/pool.csv --width 64 --height 48 --fx 50 --quiet --out " + work + "/c", &log),
             0) << log;
   EXPECT_NE(bytes(work + "/pool.csv").find("# scenes=furniture"), std::string::npos);

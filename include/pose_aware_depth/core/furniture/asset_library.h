@@ -70,13 +70,22 @@ struct AssetLibraryOptions {
   int max_texture_px = 256;       ///< textures are reduced (INTER_AREA) to at most this many pixels a side
   double max_piece_size_m = 6.0;  ///< a catalogue width, depth or height above this skips the model
   std::size_t max_triangles = 400000;  ///< more triangles skip the model
+  /// Folder of the model cache (one file per catalogue, keyed by the catalogue file, its version,
+  /// its pieces' roles and these options); empty: no cache. defaultFurnitureCacheDirectory() is what
+  /// the tools use.
+  std::string cache_dir;
 };
+
+/// $PADEPTH_FURNITURE_CACHE ("off": none), else $XDG_CACHE_HOME/pose_aware_depth/furniture, else
+/// $HOME/.cache/pose_aware_depth/furniture; "" when none applies.
+std::string defaultFurnitureCacheDirectory();
 
 struct AssetLibrary {
   std::vector<Catalogue> catalogues;
   std::vector<FurnitureModel> models;  ///< in catalogue order, then entry order
   std::vector<SkippedModel> skipped;   ///< in the same order
   int excluded = 0;                    ///< pieces not loaded because no room uses their role
+  int cached_catalogues = 0;           ///< catalogues whose models came from the cache
   double load_seconds = 0.0;
 
   const CatalogueEntry& entry(const FurnitureModel& m) const {

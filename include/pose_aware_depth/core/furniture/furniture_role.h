@@ -36,6 +36,9 @@ enum class FurnitureRole {
 /// "bed", "small_object", ... (for reports and docs).
 const char* furnitureRoleName(FurnitureRole role);
 
+/// False for the categories no room uses (exterior, vehicles, staircases).
+bool indoorCategory(const CatalogueEntry& entry);
+
 /// The role of an entry. Deterministic: a function of the entry's text fields and sizes only.
 FurnitureRole classifyFurniture(const CatalogueEntry& entry);
 
