@@ -19,7 +19,13 @@ PKGS=(
   rsync ccache catkin-lint
   libdynamic-reconfigure-config-init-mutex-dev python3-dynamic-reconfigure
   clang libfuzzer-14-dev
+  # Furnished rooms (padepth synth --scenes furniture, docs/FURNISHED_ROOMS.md): the Sweet Home 3D
+  # catalogues, Assimp (OBJ / MTL) and libzip; Embree 3 (the ray tracer) exists on amd64 only.
+  sweethome3d-furniture libassimp-dev libzip-dev python3-pil
 )
+if [ "$(dpkg --print-architecture 2>/dev/null || echo unknown)" = amd64 ]; then
+  PKGS+=(libembree-dev)
+fi
 if [ "${PADEPTH_SKIP_APT:-0}" = "1" ]; then
   echo "install_deps: PADEPTH_SKIP_APT=1, not installing"; exit 0
 fi
