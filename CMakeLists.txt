@@ -106,9 +106,9 @@ endif()
 file(GLOB PADEPTH_FURNITURE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/core/furniture/*.cpp)
 list(REMOVE_ITEM PADEPTH_CORE_SOURCES ${PADEPTH_FURNITURE_SOURCES})
 set(PADEPTH_FURNITURE_STUB ${PROJECT_SOURCE_DIR}/src/core/furniture/furniture_unavailable.cpp)
-# Built either way: the --scenes words.
-list(APPEND PADEPTH_CORE_SOURCES ${PROJECT_SOURCE_DIR}/src/core/furniture/scene_source_kind.cpp)
-list(REMOVE_ITEM PADEPTH_FURNITURE_SOURCES ${PROJECT_SOURCE_DIR}/src/core/furniture/scene_source_kind.cpp)
+# Built either way: the --scenes words and the rooms' parameters.
+list(APPEND PADEPTH_CORE_SOURCES ${PROJECT_SOURCE_DIR}/src/core/furniture/furniture_params.cpp)
+list(REMOVE_ITEM PADEPTH_FURNITURE_SOURCES ${PROJECT_SOURCE_DIR}/src/core/furniture/furniture_params.cpp)
 if(PADEPTH_FURNITURE_FOUND)
   list(REMOVE_ITEM PADEPTH_FURNITURE_SOURCES ${PADEPTH_FURNITURE_STUB})
   list(APPEND PADEPTH_CORE_SOURCES ${PADEPTH_FURNITURE_SOURCES})
@@ -251,7 +251,6 @@ if(CATKIN_ENABLE_TESTING)
   if(PADEPTH_FURNITURE_FOUND)
     # The catalogue tests write their zip fixtures with libzip.
     target_link_libraries(test_core padepth_libzip)
-    target_compile_definitions(test_core PRIVATE PADEPTH_WITH_FURNITURE=1)
   endif()
   target_compile_definitions(test_core PRIVATE
     PADEPTH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -295,9 +294,15 @@ if(CATKIN_ENABLE_TESTING)
     add_custom_target(padepth_ros_test_models DEPENDS ${PADEPTH_ROS_TEST_MODELS}/stamp)
     # gtest-only ROS-layer tests (no roscore): test/ros/unit/*.cpp -> test_ros_unit.
     file(GLOB PADEPTH_ROS_UNIT_TESTS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/test/ros/unit/*.cpp)
+    if(NOT PADEPTH_FURNITURE_FOUND)
+      list(REMOVE_ITEM PADEPTH_ROS_UNIT_TESTS ${PROJECT_SOURCE_DIR}/test/ros/unit/test_furnished_sequence.cpp)
+    endif()
     if(PADEPTH_ROS_UNIT_TESTS)
       catkin_add_gtest(test_ros_unit ${PADEPTH_ROS_UNIT_TESTS})
       target_link_libraries(test_ros_unit pose_aware_depth_ros)
+      if(PADEPTH_FURNITURE_FOUND)
+        target_link_libraries(test_ros_unit padepth_libzip)  # the furnished sequence's catalogue fixture
+      endif()
       target_include_directories(test_ros_unit PRIVATE ${PROJECT_SOURCE_DIR}/test/ros)
       target_compile_definitions(test_ros_unit PRIVATE PADEPTH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
         PADEPTH_TEST_MODEL_DIR="${PADEPTH_ROS_TEST_MODELS}"

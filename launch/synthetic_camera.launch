@@ -6,6 +6,7 @@
 
   roslaunch pose_aware_depth synthetic_camera.launch
   roslaunch pose_aware_depth synthetic_camera.launch rate:=15 width:=320 height:=240 rviz:=true
+  roslaunch pose_aware_depth synthetic_camera.launch scenes:=furniture rate:=10 width:=320 height:=240
 -->
 <launch>
   <arg name="rate" default="30" doc="camera frame rate, Hz"/>
@@ -15,6 +16,7 @@
   <arg name="preset" default="scannet" doc="trajectory: interiornet | scannet (hand-held, wider poses)"/>
   <arg name="seed" default="7" doc="room and trajectory seed"/>
   <arg name="render_threads" default="1" doc="renderer threads of the camera node (0 = all cores)"/>
+  <arg name="scenes" default="procedural" doc="the room: procedural | furniture (catalogue models, docs/FURNISHED_ROOMS.md)"/>
   <arg name="model" default="$(find pose_aware_depth)/models/default_cpp_pda.pt" doc="TorchScript depth model"/>
   <arg name="pose_source" default="imu" doc="imu | tf | fixed"/>
   <arg name="num_threads" default="" doc="LibTorch threads of the nodelet (empty: config/default.yaml)"/>
@@ -28,6 +30,7 @@
     <param name="preset" value="$(arg preset)"/>
     <param name="seed" value="$(arg seed)"/>
     <param name="render_threads" value="$(arg render_threads)"/>
+    <param name="scenes" value="$(arg scenes)"/>
   </node>
 
   <include file="$(find pose_aware_depth)/launch/depth.launch">

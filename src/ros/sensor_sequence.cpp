@@ -8,6 +8,7 @@
 #include <cv_bridge/cv_bridge.h>
 
 #include "pose_aware_depth/core/base/error.h"
+#include "pose_aware_depth/core/furniture/furnished_scenes.h"
 #include "pose_aware_depth/core/synth/imu_simulation.h"
 #include "pose_aware_depth/core/synth/scene.h"
 #include "pose_aware_depth/core/synth/trajectory.h"
@@ -48,6 +49,8 @@ void robotTransforms(const TrajectoryState& s, Eigen::Isometry3d* T_odom_fp, Eig
 
 struct SensorSequence::Impl {
   Scene scene;
+  std::shared_ptr<const FurnishedScenes> furnished;
+  std::shared_ptr<const FurnishedRoomScene> room;
   std::unique_ptr<Trajectory> trajectory;
   std::vector<ImuSample> imu;
   RenderOptions render;
@@ -63,7 +66,17 @@ SensorSequence::SensorSequence(const SequenceBagParams& params) : params_(params
   K_.height = params_.height;
   K_.validate("synthetic sequence intrinsics");
 
-  impl_->scene = makeScene(params_.seed, params_.scene_id);
+  if (parseSceneSourceKind(params_.scenes) == SceneSourceKind::kFurniture) {
+    FurnishedScenesOptions fo;
+    fo.catalogue_dir = params_.furniture_dir;
+    fo.params.density = params_.furniture_density;
+    fo.params.people_probability = params_.furniture_people;
+    impl_->furnished = FurnishedScenes::open(fo);
+    impl_->room = impl_->furnished->prepare(impl_->furnished->room(params_.seed, params_.scene_id));
+    impl_->scene = impl_->room->room().proxy;
+  } else {
+    impl_->scene = makeScene(params_.seed, params_.scene_id);
+  }
   TrajectoryParams tp = trajectoryParamsForPreset(params_.preset);
   tp.duration_s = params_.seconds;
   impl_->trajectory.reset(new Trajectory(impl_->scene, tp, params_.seed));
@@ -115,6 +128,8 @@ void SensorSequence::planStamps() {
 SensorSequence::~SensorSequence() = default;
 
 const Scene& SensorSequence::scene() const { return impl_->scene; }
+const FurnishedScenes* SensorSequence::furnished() const { return impl_->furnished.get(); }
+const FurnishedRoomScene* SensorSequence::furnishedRoom() const { return impl_->room.get(); }
 const Trajectory& SensorSequence::trajectory() const { return *impl_->trajectory; }
 
 tf2_msgs::TFMessage SensorSequence::staticTransforms() const {
@@ -172,7 +187,8 @@ SensorSequence::Frame SensorSequence::frame(std::size_t k) const {
   RenderOptions ro = impl_->render;
   ro.frame_id = k;
   Frame f;
-  f.rendered = renderFrame(impl_->scene, K_, T_world_cam, ro);
+  f.rendered = impl_->furnished ? impl_->furnished->render(*impl_->room, K_, T_world_cam, ro)
+                                : renderFrame(impl_->scene, K_, T_world_cam, ro);
   f.record = makeFrameRecord(static_cast<std::int64_t>(k), params_.scene_id, K_, T_world_cam);
   std_msgs::Header h;
   h.stamp = timeFromNs(ns);

@@ -22,6 +22,7 @@
 #include "pose_aware_depth/core/geometry/camera_pose.h"
 #include "pose_aware_depth/core/data/dataset_io.h"
 #include "pose_aware_depth/core/base/error.h"
+#include "pose_aware_depth/core/furniture/furnished_scenes.h"
 #include "pose_aware_depth/core/synth/imu_simulation.h"
 #include "pose_aware_depth/core/synth/render.h"
 #include "pose_aware_depth/core/synth/scene.h"
@@ -89,6 +90,15 @@ void SequenceBagParams::validate() const {
   if (!(std::isfinite(image_noise_sigma) && image_noise_sigma >= 0.0)) fail("--image-noise must be finite and >= 0");
   if (scene_id < 0) fail("--scene must be >= 0");
   if (jpeg_quality < 1 || jpeg_quality > 100) fail("--jpeg-quality must be in [1, 100]");
+  try {
+    parseSceneSourceKind(scenes);
+    FurnitureParams fp;
+    fp.density = furniture_density;
+    fp.people_probability = furniture_people;
+    validateFurnitureParams(fp);
+  } catch (const InputError& e) {
+    fail(std::string("--scenes / --furniture-*: ") + e.what());
+  }
 }
 
 SequenceBagSummary writeSequenceBag(const SequenceBagParams& params, const std::string& out_path,
@@ -203,7 +213,14 @@ SequenceBagSummary writeSequenceBag(const SequenceBagParams& params, const std::
         {"frames", sum.frames},
         {"scenes", 1},
         {"image_noise_sigma", params.image_noise_sigma}};
-    writeMetaJson((dir / "meta.json").string(), meta);
+    nlohmann::json m = meta;
+    if (seq.furnished()) {
+      // Only for furnished rooms, so procedural folders keep their meta.json.
+      m["scene_source"] = "furniture";
+      const std::vector<int> used = modelsUsed(seq.furnishedRoom()->room());
+      m["furniture"] = seq.furnished()->metaJson(std::set<int>(used.begin(), used.end()));
+    }
+    writeMetaJson((dir / "meta.json").string(), m);
   }
   return sum;
 }

@@ -15,6 +15,10 @@
 //   image_noise (double, 1.5, 8-bit levels)
 //   render_threads (int, 1)        renderer threads (0 = all cores; the nodelet needs the rest)
 //   publish_depth_gt (bool, false) also publish camera/depth_gt/image (ground truth)
+//   scenes (string, procedural)    the room: procedural | furniture (catalogue models, docs/FURNISHED_ROOMS.md)
+//   furniture_dir (string, "")     with furniture: the .sh3f folder ("" = $PADEPTH_FURNITURE_DIR or the Debian one)
+//   furniture_density (double, 1)  with furniture: optional pieces per room, 0..3
+//   furniture_people (double, 0.35) with furniture: chance of standing people in the room
 // Simulated time (/use_sim_time) is not supported: the node stamps with the wall clock.
 #include <algorithm>
 #include <chrono>
@@ -66,6 +70,10 @@ int main(int argc, char** argv) {
   pnh.param("image_noise", p.image_noise_sigma, 1.5);
   pnh.param("render_threads", p.threads, 1);
   pnh.param("publish_depth_gt", publish_gt, false);
+  pnh.param<std::string>("scenes", p.scenes, "procedural");
+  pnh.param<std::string>("furniture_dir", p.furniture_dir, "");
+  pnh.param("furniture_density", p.furniture_density, 1.0);
+  pnh.param("furniture_people", p.furniture_people, 0.35);
   p.seed = static_cast<std::uint64_t>(std::max(seed, 0));
   const ros::WallTime built_from = ros::WallTime::now();
   std::unique_ptr<pose_aware_depth::SensorSequence> seq;
@@ -78,7 +86,7 @@ int main(int argc, char** argv) {
                                                          << " (the private parameters are named like the flags)");
     return 1;
   }
-  ROS_INFO_STREAM("synthetic_camera: " << p.preset << " sequence, " << p.seconds << " s at " << p.rate_hz << " Hz, "
+  ROS_INFO_STREAM("synthetic_camera: " << p.preset << " sequence in " << p.scenes << " rooms, " << p.seconds << " s at " << p.rate_hz << " Hz, "
                                        << p.width << "x" << p.height << ", IMU " << p.imu_rate_hz << " Hz (built in "
                                        << (ros::WallTime::now() - built_from).toSec() << " s)");
 

@@ -346,7 +346,7 @@ int runSynth(const std::vector<std::string>& args) {
   if (furnished) {
     // Only for furnished rooms, so procedural datasets keep their meta.json (and id).
     meta["scene_source"] = "furniture";
-    meta["furniture"] = cli::furnitureMetaJson(*furnished, models_used);
+    meta["furniture"] = furnished->metaJson(models_used);
     meta["render"]["ambient_occlusion_rays"] = FurnishedRenderOptions{}.ambient_occlusion_rays;
     meta["render"]["auto_exposure"] = FurnishedRenderOptions{}.auto_exposure;
   }

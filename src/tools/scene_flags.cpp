@@ -54,21 +54,6 @@ SceneSource sceneSourceFor(SceneSourceKind kind, std::uint64_t seed, const Scene
 }
 
 namespace {
-struct ParamKey {
-  const char* key;
-  double FurnitureParams::*field;
-};
-const ParamKey kParamKeys[] = {
-    {"furniture.density", &FurnitureParams::density},
-    {"furniture.min_ceiling_m", &FurnitureParams::min_ceiling_m},
-    {"furniture.max_ceiling_m", &FurnitureParams::max_ceiling_m},
-    {"furniture.min_room_side_m", &FurnitureParams::min_room_side_m},
-    {"furniture.max_room_side_m", &FurnitureParams::max_room_side_m},
-    {"furniture.l_shape_fraction", &FurnitureParams::l_shape_fraction},
-    {"furniture.two_rooms_fraction", &FurnitureParams::two_rooms_fraction},
-    {"furniture.people_probability", &FurnitureParams::people_probability},
-    {"furniture.max_windows_per_wall", &FurnitureParams::max_windows_per_wall},
-};
 std::string num17(double v) {
   char buf[40];
   std::snprintf(buf, sizeof(buf), "%.17g", v);
@@ -79,47 +64,23 @@ std::string num17(double v) {
 void recordSceneSource(SceneSourceKind kind, const FurnitureParams& params, PosePoolMeta* meta) {
   if (kind != SceneSourceKind::kFurniture) return;
   meta->set("scenes", "furniture");
-  for (const ParamKey& k : kParamKeys) meta->set(k.key, num17(params.*(k.field)));
+  for (const FurnitureParamField& f : furnitureParamFields())
+    meta->set(std::string("furniture.") + f.name, num17(params.*(f.field)));
 }
 
 SceneSourceKind poolSceneSource(const PosePoolMeta& meta, FurnitureParams* params, const std::string& source) {
   const SceneSourceKind kind = parseSceneSourceKind(meta.get("scenes", "procedural"));
-  for (const ParamKey& k : kParamKeys) {
-    if (!meta.has(k.key)) continue;
+  for (const FurnitureParamField& f : furnitureParamFields()) {
+    const std::string key = std::string("furniture.") + f.name;
+    if (!meta.has(key)) continue;
     char* end = nullptr;
-    const std::string v = meta.get(k.key);
+    const std::string v = meta.get(key);
     const double x = std::strtod(v.c_str(), &end);
-    if (!end || *end != '\0' || v.empty()) throw InputError(source + ": metadata " + k.key + "=" + v + " is not a number");
-    params->*(k.field) = x;
+    if (!end || *end != '\0' || v.empty()) throw InputError(source + ": metadata " + key + "=" + v + " is not a number");
+    params->*(f.field) = x;
   }
   validateFurnitureParams(*params);
   return kind;
-}
-
-nlohmann::json furnitureMetaJson(const FurnishedScenes& scenes, const std::set<int>& models_used) {
-  const AssetLibrary& lib = scenes.library();
-  const FurnitureParams& p = scenes.params();
-  nlohmann::json params = nlohmann::json::object();
-  for (const ParamKey& k : kParamKeys) params[std::string(k.key).substr(10)] = p.*(k.field);
-  nlohmann::json catalogues = nlohmann::json::array();
-  for (const Catalogue& c : lib.catalogues)
-    catalogues.push_back({{"file", c.info.file_name}, {"name", c.info.name}, {"version", c.info.version},
-                          {"license", c.info.license}, {"provider", c.info.provider}});
-  nlohmann::json skipped = nlohmann::json::array();
-  for (const SkippedModel& s : lib.skipped)
-    skipped.push_back({{"catalogue", s.catalogue}, {"name", s.name}, {"model", s.model}, {"reason", s.reason}});
-  nlohmann::json used = nlohmann::json::array();
-  for (const ModelCredit& c : scenes.credits(std::vector<int>(models_used.begin(), models_used.end())))
-    used.push_back({{"name", c.name}, {"catalogue", c.catalogue}, {"creator", c.creator}, {"license", c.license},
-                    {"model", lib.entry(lib.models[static_cast<std::size_t>(c.model)]).model}});
-  return {{"params", params},
-          {"catalogues", catalogues},
-          {"models_loaded", lib.models.size()},
-          {"models_skipped", skipped},
-          {"models_used", used},
-          {"attribution", "Furniture models from the Sweet Home 3D catalogues of the Debian package "
-                          "sweethome3d-furniture; each model's creator and licence are listed in models_used "
-                          "(CC-BY 3.0 models need this attribution when the images are shared)"}};
 }
 
 }  // namespace cli

@@ -3,10 +3,7 @@
 // (`padepth poses`, `synth`, `synth-bag`): procedural rooms (scene.h) or rooms furnished with
 // catalogue models (furnished_scenes.h), and how a pose pool records which.
 #include <memory>
-#include <set>
 #include <string>
-
-#include <nlohmann/json.hpp>
 
 #include "cli.h"
 #include "pose_aware_depth/core/furniture/furnished_scenes.h"
@@ -39,10 +36,6 @@ SceneSource sceneSourceFor(SceneSourceKind kind, std::uint64_t seed, const Scene
 void recordSceneSource(SceneSourceKind kind, const FurnitureParams& params, PosePoolMeta* meta);
 /// The scene source a pool records (procedural when it records none) and its furniture params.
 SceneSourceKind poolSceneSource(const PosePoolMeta& meta, FurnitureParams* params, const std::string& source);
-
-/// meta.json's "furniture" object: params, catalogues with their licences, load counts, skipped
-/// models, and every model used with its creator and licence.
-nlohmann::json furnitureMetaJson(const FurnishedScenes& scenes, const std::set<int>& models_used);
 
 }  // namespace cli
 }  // namespace pose_aware_depth

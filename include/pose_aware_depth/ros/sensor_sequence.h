@@ -26,6 +26,8 @@ namespace pose_aware_depth {
 
 struct Scene;
 class Trajectory;
+class FurnishedScenes;
+class FurnishedRoomScene;
 
 class SensorSequence {
  public:
@@ -36,8 +38,13 @@ class SensorSequence {
 
   const SequenceBagParams& params() const { return params_; }
   const CameraIntrinsics& intrinsics() const { return K_; }
+  /// The room the trajectory was planned in (a furnished room's proxy with SequenceBagParams::scenes
+  /// = "furniture").
   const Scene& scene() const;
   const Trajectory& trajectory() const;
+  /// With scenes = "furniture": the catalogues and the prepared room; null otherwise.
+  const FurnishedScenes* furnished() const;
+  const FurnishedRoomScene* furnishedRoom() const;
   std::int64_t startNs() const { return start_ns_; }
   std::size_t frameCount() const { return frame_ns_.size(); }
   std::int64_t frameNs(std::size_t k) const { return frame_ns_[k]; }

@@ -81,6 +81,12 @@ struct SequenceBagParams {
   /// (compressed_image.h). The dataset folder keeps the uncompressed frames.
   bool compressed = false;
   int jpeg_quality = 90;  ///< 1..100
+  /// The room: "procedural" (makeScene) or "furniture" (a room furnished with catalogue models,
+  /// furnished_scenes.h; the trajectory is planned in its proxy, clear of every piece).
+  std::string scenes = "procedural";
+  std::string furniture_dir;       ///< the catalogues; empty: defaultCatalogueDirectory()
+  double furniture_density = 1.0;  ///< FurnitureParams::density
+  double furniture_people = 0.35;  ///< FurnitureParams::people_probability
 
   /// Throws InputError naming the parameter (non-positive rates or size, unknown preset, ...).
   void validate() const;

@@ -77,4 +77,29 @@ std::string FurnishedScenes::loadSummary() const {
   return o.str();
 }
 
+nlohmann::json FurnishedScenes::metaJson(const std::set<int>& models_used) const {
+  const AssetLibrary& lib = impl_->library;
+  nlohmann::json params = nlohmann::json::object();
+  for (const FurnitureParamField& f : furnitureParamFields()) params[f.name] = impl_->params.*(f.field);
+  nlohmann::json catalogues = nlohmann::json::array();
+  for (const Catalogue& c : lib.catalogues)
+    catalogues.push_back({{"file", c.info.file_name}, {"name", c.info.name}, {"version", c.info.version},
+                          {"license", c.info.license}, {"provider", c.info.provider}});
+  nlohmann::json skipped = nlohmann::json::array();
+  for (const SkippedModel& s : lib.skipped)
+    skipped.push_back({{"catalogue", s.catalogue}, {"name", s.name}, {"model", s.model}, {"reason", s.reason}});
+  nlohmann::json used = nlohmann::json::array();
+  for (const ModelCredit& c : credits(std::vector<int>(models_used.begin(), models_used.end())))
+    used.push_back({{"name", c.name}, {"catalogue", c.catalogue}, {"creator", c.creator}, {"license", c.license},
+                    {"model", lib.entry(lib.models[static_cast<std::size_t>(c.model)]).model}});
+  return {{"params", params},
+          {"catalogues", catalogues},
+          {"models_loaded", lib.models.size()},
+          {"models_skipped", skipped},
+          {"models_used", used},
+          {"attribution", "Furniture models from the Sweet Home 3D catalogues of the Debian package "
+                          "sweethome3d-furniture; each model's creator and licence are listed in models_used "
+                          "(CC-BY 3.0 models need this attribution when the images are shared)"}};
+}
+
 }  // namespace pose_aware_depth

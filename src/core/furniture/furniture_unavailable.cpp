@@ -34,5 +34,6 @@ RenderedFrame FurnishedScenes::render(const FurnishedRoomScene&, const CameraInt
 }
 std::vector<ModelCredit> FurnishedScenes::credits(const std::vector<int>&) const { unavailable(); }
 std::string FurnishedScenes::loadSummary() const { unavailable(); }
+nlohmann::json FurnishedScenes::metaJson(const std::set<int>&) const { unavailable(); }
 
 }  // namespace pose_aware_depth

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "cli.h"
+#include "scene_flags.h"
 #include "pose_aware_depth/core/base/error.h"
 #include "pose_aware_depth/ros/sequence_bag.h"
 
@@ -66,6 +67,7 @@ int runSynthBag(const std::vector<std::string>& args) {
                           "/camera/depth_gt/image/compressedDepth (16UC1 PNG, mm) instead of the raw topics")
       .option("jpeg-quality", "Q", "JPEG quality of --compressed colour, 1..100", "90")
       .flag("quiet", "no progress on stderr");
+  cli::addSceneFlags(p);
   p.epilog(
       "Topics: /camera/color/image_raw (rgb8) + /camera/color/camera_info, /camera/depth_gt/image (32FC1 m,\n"
       "NaN invalid, the colour stamps), /imu/data_raw (imu_link; specific force REP 145 and angular velocity\n"
@@ -75,7 +77,8 @@ int runSynthBag(const std::vector<std::string>& args) {
       "examples:\n"
       "  padepth synth-bag --preset interiornet --seconds 20 --rate 15 --seed 1 --out run.bag\n"
       "  padepth synth-bag --preset scannet --seconds 3 --out short.bag --dataset short_ds\n"
-      "  padepth synth-bag --seconds 3 --compressed --out robot.bag   # as `rosbag record` of compressed topics");
+      "  padepth synth-bag --seconds 3 --compressed --out robot.bag   # as `rosbag record` of compressed topics\n"
+      "  padepth synth-bag --scenes furniture --seconds 10 --seed 2 --out furnished.bag");
   if (!p.parse(args)) return 0;
 
   SequenceBagParams sp;
@@ -105,6 +108,11 @@ int runSynthBag(const std::vector<std::string>& args) {
   if (p.isSet("dataset")) sp.dataset_dir = p.str("dataset");
   sp.compressed = p.on("compressed");
   sp.jpeg_quality = p.integer("jpeg-quality");
+  sp.scenes = sceneSourceKindName(cli::sceneKindFromFlags(p));
+  const FurnishedScenesOptions furniture = cli::furnitureOptionsFromFlags(p);
+  sp.furniture_dir = furniture.catalogue_dir;
+  sp.furniture_density = furniture.params.density;
+  sp.furniture_people = furniture.params.people_probability;
   try {
     sp.validate();
   } catch (const InputError& e) {

@@ -41,6 +41,14 @@ struct FurnitureParams {
 /// Throws InputError naming the first parameter out of range.
 void validateFurnitureParams(const FurnitureParams& params);
 
+/// Every FurnitureParams field by name ("density", "min_ceiling_m", ...), for metadata that records
+/// the rooms (pose pools, meta.json).
+struct FurnitureParamField {
+  const char* name;
+  double FurnitureParams::*field;
+};
+const std::vector<FurnitureParamField>& furnitureParamFields();
+
 enum class RoomKind { kLiving = 0, kBedroom, kKitchen, kDining, kOffice, kBathroom };
 const char* roomKindName(RoomKind kind);
 

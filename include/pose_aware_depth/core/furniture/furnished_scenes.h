@@ -6,8 +6,11 @@
 // InputError naming the Debian packages, and nothing else changes.
 #include <cstdint>
 #include <memory>
+#include <set>
 #include <string>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "pose_aware_depth/core/furniture/asset_library.h"
 #include "pose_aware_depth/core/furniture/furnished_render.h"
@@ -58,6 +61,10 @@ class FurnishedScenes {
   std::vector<ModelCredit> credits(const std::vector<int>& models) const;
   /// One line: models loaded, catalogues, skipped models, seconds.
   std::string loadSummary() const;
+  /// A dataset's meta.json "furniture" object: the rooms' parameters, the catalogues with their
+  /// licences, models loaded and skipped (with the reason), and every model in `models_used` with
+  /// its name, catalogue, creator and licence (the attribution CC-BY models need).
+  nlohmann::json metaJson(const std::set<int>& models_used) const;
 
  private:
   FurnishedScenes();
