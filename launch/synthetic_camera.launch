@@ -6,6 +6,7 @@
 
   roslaunch pose_aware_depth synthetic_camera.launch
   roslaunch pose_aware_depth synthetic_camera.launch rate:=15 width:=320 height:=240 rviz:=true
+  roslaunch pose_aware_depth synthetic_camera.launch scenes:=furniture rate:=10 width:=320 height:=240
 -->
 <launch>
   <arg name="rate" default="30" doc="camera frame rate, Hz"/>
@@ -15,6 +16,7 @@
   <arg name="preset" default="scannet" doc="trajectory: interiornet | scannet (hand-held, wider poses) | robot (wheeled base, rigid mount)"/>
   <arg name="seed" default="7" doc="room and trajectory seed"/>
   <arg name="render_threads" default="1" doc="renderer threads of the camera node (0 = all cores)"/>
+  <arg name="scenes" default="procedural" doc="the room: procedural | furniture (catalogue models, docs/FURNISHED_ROOMS.md)"/>
   <arg name="model" default="$(find pose_aware_depth)/models/default_cpp_pda.pt" doc="TorchScript depth model"/>
   <arg name="pose_source" default="imu" doc="imu | tf | fixed"/>
   <arg name="num_threads" default="" doc="LibTorch threads of the nodelet (empty: config/default.yaml)"/>
@@ -34,6 +36,7 @@
     <param name="mount_height_m" value="$(arg mount_height_m)"/>
     <param name="mount_pitch_deg" value="$(arg mount_pitch_deg)"/>
     <param name="mount_roll_deg" value="$(arg mount_roll_deg)"/>
+    <param name="scenes" value="$(arg scenes)"/>
   </node>
 
   <include file="$(find pose_aware_depth)/launch/depth.launch">

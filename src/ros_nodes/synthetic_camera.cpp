@@ -17,6 +17,10 @@
 //   image_noise (double, 1.5, 8-bit levels)
 //   render_threads (int, 1)        renderer threads (0 = all cores; the nodelet needs the rest)
 //   publish_depth_gt (bool, false) also publish camera/depth_gt/image (ground truth)
+//   scenes (string, procedural)    the room: procedural | furniture (catalogue models, docs/FURNISHED_ROOMS.md)
+//   furniture_dir (string, "")     with furniture: the .sh3f folder ("" = $PADEPTH_FURNITURE_DIR or the Debian one)
+//   furniture_density (double, 1)  with furniture: optional pieces per room, 0..3
+//   furniture_people (double, 0.35) with furniture: chance of standing people in the room
 // Simulated time (/use_sim_time) is not supported: the node stamps with the wall clock.
 #include <algorithm>
 #include <chrono>
@@ -71,6 +75,10 @@ int main(int argc, char** argv) {
   pnh.param("mount_height_m", p.mount_height_m, 0.45);
   pnh.param("mount_pitch_deg", p.mount_pitch_deg, 90.0);
   pnh.param("mount_roll_deg", p.mount_roll_deg, 0.0);
+  pnh.param<std::string>("scenes", p.scenes, "procedural");
+  pnh.param<std::string>("furniture_dir", p.furniture_dir, "");
+  pnh.param("furniture_density", p.furniture_density, 1.0);
+  pnh.param("furniture_people", p.furniture_people, 0.35);
   p.seed = static_cast<std::uint64_t>(std::max(seed, 0));
   const ros::WallTime built_from = ros::WallTime::now();
   std::unique_ptr<pose_aware_depth::SensorSequence> seq;
@@ -83,7 +91,7 @@ int main(int argc, char** argv) {
                                                          << " (the private parameters are named like the flags)");
     return 1;
   }
-  ROS_INFO_STREAM("synthetic_camera: " << p.preset << " sequence, " << p.seconds << " s at " << p.rate_hz << " Hz, "
+  ROS_INFO_STREAM("synthetic_camera: " << p.preset << " sequence in " << p.scenes << " rooms, " << p.seconds << " s at " << p.rate_hz << " Hz, "
                                        << p.width << "x" << p.height << ", IMU " << p.imu_rate_hz << " Hz (built in "
                                        << (ros::WallTime::now() - built_from).toSec() << " s)");
   const std::string floor_warning = seq->floorWarning();
