@@ -1,5 +1,8 @@
-// The --scenes words and the rooms' parameters (furnished_scenes.h, furnished_room.h): built with or
-// without the furnished rooms, since the tools parse and record them either way.
+// The --scenes words, the rooms' parameters and the models a room uses (furnished_scenes.h,
+// furnished_room.h): built with or without the furnished rooms, since the tools parse and record them
+// either way.
+#include <set>
+
 #include "pose_aware_depth/core/base/error.h"
 #include "pose_aware_depth/core/furniture/furnished_room.h"
 #include "pose_aware_depth/core/furniture/furnished_scenes.h"
@@ -43,6 +46,12 @@ const std::vector<FurnitureParamField>& furnitureParamFields() {
       {"max_windows_per_wall", &FurnitureParams::max_windows_per_wall},
   };
   return fields;
+}
+
+std::vector<int> modelsUsed(const FurnishedRoom& room) {
+  std::set<int> s;
+  for (const PlacedPiece& p : room.pieces) s.insert(p.model);
+  return std::vector<int>(s.begin(), s.end());
 }
 
 }  // namespace pose_aware_depth

@@ -2,7 +2,6 @@
 // the proxy scene the cameras are placed in. Placement primitives: Furnisher (furnisher.h).
 #include <algorithm>
 #include <cmath>
-#include <set>
 #include <sstream>
 
 #include "furnisher.h"
@@ -314,12 +313,6 @@ FurnishedRoom composeFurnishedRoom(const AssetLibrary& lib, std::uint64_t seed, 
                        0});
   }
   return room;
-}
-
-std::vector<int> modelsUsed(const FurnishedRoom& room) {
-  std::set<int> s;
-  for (const PlacedPiece& p : room.pieces) s.insert(p.model);
-  return std::vector<int>(s.begin(), s.end());
 }
 
 }  // namespace pose_aware_depth
