@@ -98,9 +98,6 @@ if(PADEPTH_WITH_FURNITURE AND CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd
   find_library(PADEPTH_LIBZIP_LIBRARY zip)
   if(embree_FOUND AND assimp_FOUND AND PADEPTH_LIBZIP_INCLUDE_DIR AND PADEPTH_LIBZIP_LIBRARY)
     set(PADEPTH_FURNITURE_FOUND ON)
-    add_library(padepth_libzip INTERFACE)
-    target_include_directories(padepth_libzip INTERFACE ${PADEPTH_LIBZIP_INCLUDE_DIR})
-    target_link_libraries(padepth_libzip INTERFACE ${PADEPTH_LIBZIP_LIBRARY})
   endif()
 endif()
 file(GLOB PADEPTH_FURNITURE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/core/furniture/*.cpp)
@@ -127,7 +124,8 @@ target_compile_definitions(pose_aware_depth_core PUBLIC
   PADEPTH_VERSION="${pose_aware_depth_VERSION}")
 if(PADEPTH_FURNITURE_FOUND)
   # Private: no public header of ours includes Embree, Assimp or libzip.
-  target_link_libraries(pose_aware_depth_core PRIVATE embree assimp::assimp padepth_libzip)
+  target_link_libraries(pose_aware_depth_core PRIVATE embree assimp::assimp ${PADEPTH_LIBZIP_LIBRARY})
+  target_include_directories(pose_aware_depth_core SYSTEM PRIVATE ${PADEPTH_LIBZIP_INCLUDE_DIR})
 endif()
 
 # ---------------------------------------------------------------------------------------------------
@@ -250,7 +248,8 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_core pose_aware_depth_core)
   if(PADEPTH_FURNITURE_FOUND)
     # The catalogue tests write their zip fixtures with libzip.
-    target_link_libraries(test_core padepth_libzip)
+    target_link_libraries(test_core ${PADEPTH_LIBZIP_LIBRARY})
+    target_include_directories(test_core SYSTEM PRIVATE ${PADEPTH_LIBZIP_INCLUDE_DIR})
   endif()
   target_compile_definitions(test_core PRIVATE
     PADEPTH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -301,7 +300,9 @@ if(CATKIN_ENABLE_TESTING)
       catkin_add_gtest(test_ros_unit ${PADEPTH_ROS_UNIT_TESTS})
       target_link_libraries(test_ros_unit pose_aware_depth_ros)
       if(PADEPTH_FURNITURE_FOUND)
-        target_link_libraries(test_ros_unit padepth_libzip)  # the furnished sequence's catalogue fixture
+        # The furnished sequence's catalogue fixture is written with libzip.
+        target_link_libraries(test_ros_unit ${PADEPTH_LIBZIP_LIBRARY})
+        target_include_directories(test_ros_unit SYSTEM PRIVATE ${PADEPTH_LIBZIP_INCLUDE_DIR})
       endif()
       target_include_directories(test_ros_unit PRIVATE ${PROJECT_SOURCE_DIR}/test/ros)
       target_compile_definitions(test_ros_unit PRIVATE PADEPTH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -5,12 +5,12 @@
 // first frame of a room. Figures go to docs/PERFORMANCE.md.
 //
 //   <build>/bench/bench_furnished_render --benchmark_min_time=2
-#include <atomic>
 #include <memory>
-#include <thread>
 #include <vector>
 
 #include <benchmark/benchmark.h>
+
+#include "bench_frames.h"
 
 #include "pose_aware_depth/core/furniture/furnished_scenes.h"
 #include "pose_aware_depth/core/synth/pose_presets.h"
@@ -43,29 +43,13 @@ const Fixture& fixture() {
 /// Frames rendered by `threads` workers pulling rows, one thread per frame (as padepth synth does).
 void renderFrames(benchmark::State& state, const pad::FurnishedRenderOptions& fo) {
   const Fixture& fx = fixture();
-  const int threads = static_cast<int>(state.range(0));
-  const std::size_t batch = 24;
-  std::size_t offset = 0;
-  std::int64_t frames = 0;
-  for (auto _ : state) {
-    std::atomic<std::size_t> next{0};
-    auto work = [&]() {
-      for (std::size_t i; (i = next.fetch_add(1)) < batch;) {
-        const pad::PoseSample& row = fx.rows[(offset + i) % fx.rows.size()];
-        pad::RenderOptions opt;
-        opt.frame_id = static_cast<std::uint64_t>(row.id);
-        const pad::RenderedFrame f = fx.scenes->render(*fx.rooms[row.scene_id], fx.k, row.worldFromCamera(), opt, fo);
-        benchmark::DoNotOptimize(f.depth.data);
-      }
-    };
-    std::vector<std::thread> pool;
-    for (int t = 1; t < threads; ++t) pool.emplace_back(work);
-    work();
-    for (auto& th : pool) th.join();
-    offset += batch;
-    frames += static_cast<std::int64_t>(batch);
-  }
-  state.counters["frames_per_s"] = benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
+  bench_frames::renderInWorkers(state, static_cast<int>(state.range(0)), [&](std::size_t k) {
+    const pad::PoseSample& row = fx.rows[k % fx.rows.size()];
+    pad::RenderOptions opt;
+    opt.frame_id = static_cast<std::uint64_t>(row.id);
+    const pad::RenderedFrame f = fx.scenes->render(*fx.rooms[row.scene_id], fx.k, row.worldFromCamera(), opt, fo);
+    benchmark::DoNotOptimize(f.depth.data);
+  });
 }
 
 void BM_FurnishedRenderOnly(benchmark::State& state) { renderFrames(state, {}); }

@@ -12,6 +12,8 @@
 
 #include <benchmark/benchmark.h>
 
+#include "bench_frames.h"
+
 #include "pose_aware_depth/core/data/dataset_io.h"
 #include "pose_aware_depth/core/synth/pose_presets.h"
 #include "pose_aware_depth/core/synth/render.h"
@@ -49,30 +51,15 @@ void renderFrames(benchmark::State& state, bool write, bool realism = false) {
   const std::string dir = (std::filesystem::temp_directory_path() /
                            ("padepth_bench_render_" + std::to_string(::getpid()))).string();
   if (write) pad::createDatasetFolder(dir, true);
-  const std::size_t batch = 24;
-  std::size_t offset = 0;
-  std::int64_t frames = 0;
-  for (auto _ : state) {
-    std::atomic<std::size_t> next{0};
-    auto work = [&]() {
-      for (std::size_t i; (i = next.fetch_add(1)) < batch;) {
-        const pad::PoseSample& row = fx.rows[(offset + i) % fx.rows.size()];
-        pad::RenderOptions opt;
-        opt.frame_id = static_cast<std::uint64_t>(row.id);
-        opt.ambient_occlusion = fx.ambient_occlusion;
-        const pad::RenderedFrame f = pad::renderFrame(fx.scenes[row.scene_id], fx.k, row.worldFromCamera(), opt);
-        if (write) pad::writeFrameImages(dir, row.id, f.rgb, f.depth, 1);
-        benchmark::DoNotOptimize(f.depth.data);
-      }
-    };
-    std::vector<std::thread> pool;
-    for (int t = 1; t < threads; ++t) pool.emplace_back(work);
-    work();
-    for (auto& th : pool) th.join();
-    offset += batch;
-    frames += static_cast<std::int64_t>(batch);
-  }
-  state.counters["frames_per_s"] = benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
+  bench_frames::renderInWorkers(state, threads, [&](std::size_t k) {
+    const pad::PoseSample& row = fx.rows[k % fx.rows.size()];
+    pad::RenderOptions opt;
+    opt.frame_id = static_cast<std::uint64_t>(row.id);
+    opt.ambient_occlusion = fx.ambient_occlusion;
+    const pad::RenderedFrame f = pad::renderFrame(fx.scenes[row.scene_id], fx.k, row.worldFromCamera(), opt);
+    if (write) pad::writeFrameImages(dir, row.id, f.rgb, f.depth, 1);
+    benchmark::DoNotOptimize(f.depth.data);
+  });
   if (write) std::filesystem::remove_all(dir);
 }
 

@@ -54,15 +54,6 @@ Eigen::Vector3f sampleTexture(const ModelTexture& t, float u, float v) {
   return out;
 }
 
-void validatePose(const Eigen::Isometry3d& T) {
-  const Eigen::Matrix3d R = T.linear();
-  if (!R.allFinite() || !T.translation().allFinite())
-    throw InputError("camera pose T_world_cam: non-finite values; give a finite rigid transform");
-  const double err = (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
-  if (err > 1e-6 || R.determinant() < 0.0)
-    throw InputError("camera pose T_world_cam: rotation is not orthonormal with determinant +1; give a proper rotation");
-}
-
 /// One lane of a camera-ray packet's result.
 struct Hit {
   unsigned geom = RTC_INVALID_GEOMETRY_ID, inst = RTC_INVALID_GEOMETRY_ID, prim = 0;
@@ -412,7 +403,7 @@ RenderedFrame FurnitureRenderer::render(const FurnishedRoomScene& scene, const C
                                         const Eigen::Isometry3d& T_world_cam, const RenderOptions& options,
                                         const FurnishedRenderOptions& fo) const {
   intrinsics.validate("render intrinsics");
-  validatePose(T_world_cam);
+  validateCameraPose(T_world_cam);
   if (!(options.noise_sigma >= 0.0) || !std::isfinite(options.noise_sigma))
     throw InputError("render options: noise_sigma must be finite and >= 0 (8-bit levels)");
   if (!(options.exposure > 0.0) || !std::isfinite(options.exposure))

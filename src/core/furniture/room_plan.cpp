@@ -97,38 +97,28 @@ std::vector<WallSegment> footprintWalls(const std::vector<Eigen::AlignedBox2d>& 
     if (i < 0 || j < 0 || i >= static_cast<long>(nx) || j >= static_cast<long>(ny)) return 0;
     return in[static_cast<std::size_t>(i) * ny + static_cast<std::size_t>(j)];
   };
-  // Walls x = xs[i]: between cells (i - 1, j) and (i, j).
-  for (std::size_t i = 0; i < xs.size(); ++i) {
-    int run_sign = 0;
-    double run_lo = 0.0;
-    for (std::size_t j = 0; j <= ny; ++j) {
-      int sign = 0;
-      if (j < ny) {
-        const int left = cell(static_cast<long>(i) - 1, static_cast<long>(j));
-        const int right = cell(static_cast<long>(i), static_cast<long>(j));
-        if (left != right) sign = right ? 1 : -1;
-      }
-      if (sign != run_sign) {
-        if (run_sign != 0) out.push_back({0, xs[i], run_lo, ys[j], run_sign, 0});
-        run_sign = sign;
-        run_lo = j < ny ? ys[j] : 0.0;
-      }
-    }
-  }
-  for (std::size_t j = 0; j < ys.size(); ++j) {
-    int run_sign = 0;
-    double run_lo = 0.0;
-    for (std::size_t i = 0; i <= nx; ++i) {
-      int sign = 0;
-      if (i < nx) {
-        const int below = cell(static_cast<long>(i), static_cast<long>(j) - 1);
-        const int above = cell(static_cast<long>(i), static_cast<long>(j));
-        if (below != above) sign = above ? 1 : -1;
-      }
-      if (sign != run_sign) {
-        if (run_sign != 0) out.push_back({1, ys[j], run_lo, xs[i], run_sign, 0});
-        run_sign = sign;
-        run_lo = i < nx ? xs[i] : 0.0;
+  // Walls along `axis` = const at every grid line of that axis: runs of cell borders with the inside
+  // on the same side, merged. axis 0: x = xs[line] between cells (line - 1, j) and (line, j).
+  for (int axis = 0; axis < 2; ++axis) {
+    const std::vector<double>& lines = axis == 0 ? xs : ys;
+    const std::vector<double>& along = axis == 0 ? ys : xs;
+    const std::size_t n_along = along.size() - 1;
+    for (std::size_t line = 0; line < lines.size(); ++line) {
+      int run_sign = 0;
+      double run_lo = 0.0;
+      for (std::size_t k = 0; k <= n_along; ++k) {
+        int sign = 0;
+        if (k < n_along) {
+          const long l = static_cast<long>(line), kk = static_cast<long>(k);
+          const int before = axis == 0 ? cell(l - 1, kk) : cell(kk, l - 1);
+          const int after = axis == 0 ? cell(l, kk) : cell(kk, l);
+          if (before != after) sign = after ? 1 : -1;
+        }
+        if (sign != run_sign) {
+          if (run_sign != 0) out.push_back({axis, lines[line], run_lo, along[k], run_sign, 0});
+          run_sign = sign;
+          run_lo = k < n_along ? along[k] : 0.0;
+        }
       }
     }
   }

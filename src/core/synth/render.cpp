@@ -128,19 +128,6 @@ Tiles buildTiles(const Scene& scene, const Projector& proj, const CameraIntrinsi
   return t;
 }
 
-void validatePose(const Eigen::Isometry3d& T) {
-  const Eigen::Matrix3d R = T.linear();
-  if (!R.allFinite() || !T.translation().allFinite())
-    throw InputError("camera pose T_world_cam: non-finite values; give a finite rigid transform");
-  const double err = (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
-  if (err > 1e-6 || R.determinant() < 0.0) {
-    std::ostringstream s;
-    s << "camera pose T_world_cam: rotation is not orthonormal with determinant +1 (|R^T R - I| = "
-      << err << "); give a proper rotation matrix";
-    throw InputError(s.str());
-  }
-}
-
 /// Screen-space ambient occlusion (RenderOptions::ambient_occlusion). Four pairs of opposite
 /// neighbours (horizontal, vertical, both diagonals) at a radius of about 0.1 m in the image
 /// (f * 0.1 / depth px, clamped to [2, 12]). On a plane the inverse depth is affine in the image, so the
@@ -304,10 +291,23 @@ struct RenderJob {
 
 }  // namespace
 
+void validateCameraPose(const Eigen::Isometry3d& T) {
+  const Eigen::Matrix3d R = T.linear();
+  if (!R.allFinite() || !T.translation().allFinite())
+    throw InputError("camera pose T_world_cam: non-finite values; give a finite rigid transform");
+  const double err = (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+  if (err > 1e-6 || R.determinant() < 0.0) {
+    std::ostringstream s;
+    s << "camera pose T_world_cam: rotation is not orthonormal with determinant +1 (|R^T R - I| = "
+      << err << "); give a proper rotation matrix";
+    throw InputError(s.str());
+  }
+}
+
 RenderedFrame renderFrame(const Scene& scene, const CameraIntrinsics& intrinsics,
                           const Eigen::Isometry3d& T_world_cam, const RenderOptions& options) {
   intrinsics.validate("render intrinsics");
-  validatePose(T_world_cam);
+  validateCameraPose(T_world_cam);
   if (!(options.noise_sigma >= 0.0) || !std::isfinite(options.noise_sigma))
     throw InputError("render options: noise_sigma must be finite and >= 0 (8-bit levels)");
   if (!(options.exposure > 0.0) || !std::isfinite(options.exposure))

@@ -50,6 +50,10 @@ struct RenderedFrame {
 RenderedFrame renderFrame(const Scene& scene, const CameraIntrinsics& intrinsics,
                           const Eigen::Isometry3d& T_world_cam, const RenderOptions& options = {});
 
+/// Throws InputError unless T_world_cam is a finite rigid transform (rotation orthonormal to 1e-6,
+/// determinant +1): what every renderer checks before casting rays.
+void validateCameraPose(const Eigen::Isometry3d& T_world_cam);
+
 /// Linear albedo (RGB, [0, 1]) of `material` at a surface point with texture coordinates
 /// (s, t) in metres (the two world axes spanning the face; for a cylinder side arc length and z).
 /// Exposed for tests and previews.
