@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include <sensor_msgs/CameraInfo.h>
@@ -26,6 +27,8 @@ namespace pose_aware_depth {
 
 struct Scene;
 class Trajectory;
+class FurnishedScenes;
+class FurnishedRoomScene;
 
 class SensorSequence {
  public:
@@ -36,8 +39,13 @@ class SensorSequence {
 
   const SequenceBagParams& params() const { return params_; }
   const CameraIntrinsics& intrinsics() const { return K_; }
+  /// The room the trajectory was planned in (a furnished room's proxy with SequenceBagParams::scenes
+  /// = "furniture").
   const Scene& scene() const;
   const Trajectory& trajectory() const;
+  /// With scenes = "furniture": the catalogues and the prepared room; null otherwise.
+  const FurnishedScenes* furnished() const;
+  const FurnishedRoomScene* furnishedRoom() const;
   std::int64_t startNs() const { return start_ns_; }
   std::size_t frameCount() const { return frame_ns_.size(); }
   std::int64_t frameNs(std::size_t k) const { return frame_ns_[k]; }
@@ -49,6 +57,11 @@ class SensorSequence {
 
   /// camera_link -> optical frame and camera_link -> imu_link, stamped at the start (latched topic).
   tf2_msgs::TFMessage staticTransforms() const;
+
+  /// Empty when the camera sees the floor in at least one frame (rays through a grid of pixels of up
+  /// to 200 frames spread over the run, furniture in the way included); otherwise a warning naming the
+  /// pitch range (and the robot's mount) and the fix. For a mount that looks over the floor all along.
+  std::string floorWarning() const;
 
   struct StreamSinks {
     std::function<void(const tf2_msgs::TFMessage&)> tf;  ///< odom -> base_footprint -> camera_link

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "cli.h"
+#include "scene_flags.h"
 #include "pose_aware_depth/core/base/error.h"
 #include "pose_aware_depth/ros/sequence_bag.h"
 
@@ -39,8 +40,13 @@ int runSynthBag(const std::vector<std::string>& args) {
   cli::ArgParser p("synth-bag",
                    "Write a sequence bag from the generator: a camera trajectory through a generated room with "
                    "colour images, camera_info, ground-truth depth, a simulated IMU and tf (lz4).");
-  p.option("preset", "interiornet|scannet", "trajectory preset (walking level camera, or hand-held looking down)",
+  p.option("preset", "interiornet|scannet|robot",
+           "trajectory preset (walking level camera, hand-held looking down, or a wheeled robot: straight runs, "
+           "turns on the spot, stops, the camera on a rigid mount)",
            "interiornet")
+      .option("mount-height-m", "H", "robot: camera centre above the floor on the rigid mount, in (0.05, 3) m", "0.45")
+      .option("mount-pitch-deg", "P", "robot: mount pitch, in (0, 180) deg (90 = level, below 90 looks down)", "90")
+      .option("mount-roll-deg", "R", "robot: mount roll, deg", "0")
       .option("seconds", "T", "length of the trajectory, s", "20")
       .flag("still", "the camera stands still at the trajectory's start for the whole sequence (a static "
                      "stretch: only the sensor noise changes; for scale-stability figures)")
@@ -68,6 +74,7 @@ int runSynthBag(const std::vector<std::string>& args) {
                           "/camera/depth_gt/image/compressedDepth (16UC1 PNG, mm) instead of the raw topics")
       .option("jpeg-quality", "Q", "JPEG quality of --compressed colour, 1..100", "90")
       .flag("quiet", "no progress on stderr");
+  cli::addSceneFlags(p);
   p.epilog(
       "Topics: /camera/color/image_raw (rgb8) + /camera/color/camera_info, /camera/depth_gt/image (32FC1 m,\n"
       "NaN invalid, the colour stamps), /imu/data_raw (imu_link; specific force REP 145 and angular velocity\n"
@@ -77,11 +84,20 @@ int runSynthBag(const std::vector<std::string>& args) {
       "examples:\n"
       "  padepth synth-bag --preset interiornet --seconds 20 --rate 15 --seed 1 --out run.bag\n"
       "  padepth synth-bag --preset scannet --seconds 3 --out short.bag --dataset short_ds\n"
-      "  padepth synth-bag --seconds 3 --compressed --out robot.bag   # as `rosbag record` of compressed topics");
+      "  padepth synth-bag --seconds 3 --compressed --out robot.bag   # as `rosbag record` of compressed topics\n"
+      "  padepth synth-bag --preset robot --mount-height-m 1.2 --mount-pitch-deg 65 --out mast.bag\n"
+
+      "  padepth synth-bag --scenes furniture --seconds 10 --seed 2 --out furnished.bag");
   if (!p.parse(args)) return 0;
 
   SequenceBagParams sp;
   sp.preset = p.str("preset");
+  for (const char* f : {"mount-height-m", "mount-pitch-deg", "mount-roll-deg"}) {
+    if (p.isSet(f) && sp.preset != "robot") throw cli::UsageError(std::string("--") + f + " needs --preset robot");
+  }
+  sp.mount_height_m = p.num("mount-height-m");
+  sp.mount_pitch_deg = p.num("mount-pitch-deg");
+  sp.mount_roll_deg = p.num("mount-roll-deg");
   sp.seconds = p.num("seconds");
   sp.still = p.on("still");
   sp.rate_hz = p.num("rate");
@@ -108,6 +124,11 @@ int runSynthBag(const std::vector<std::string>& args) {
   if (p.isSet("dataset")) sp.dataset_dir = p.str("dataset");
   sp.compressed = p.on("compressed");
   sp.jpeg_quality = p.integer("jpeg-quality");
+  sp.scenes = sceneSourceKindName(cli::sceneKindFromFlags(p));
+  const FurnishedScenesOptions furniture = cli::furnitureOptionsFromFlags(p);
+  sp.furniture_dir = furniture.catalogue_dir;
+  sp.furniture_density = furniture.params.density;
+  sp.furniture_people = furniture.params.people_probability;
   try {
     sp.validate();
   } catch (const InputError& e) {
@@ -128,7 +149,7 @@ int runSynthBag(const std::vector<std::string>& args) {
     std::fprintf(stderr, "%ssynth-bag: %lld/%lld frames, %.1f frames/s%s", tty ? "\r" : "",
                  static_cast<long long>(done), static_cast<long long>(total), done / std::max(1e-9, el),
                  tty && done != total ? "" : "\n");
-  });
+  }, [](const std::string& w) { std::fprintf(stderr, "padepth synth-bag: warning: %s\n", w.c_str()); });
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   constexpr double kDeg = 180.0 / M_PI;
   std::printf("wrote %s: %lld frames %dx%d at %g Hz, %lld IMU samples, %lld tf messages, %.2f s, %.1f MB (lz4), "
