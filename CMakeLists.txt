@@ -351,7 +351,7 @@ endif()
 # about 20 files and no Torch translation unit.
 if(PADEPTH_BUILD_FUZZERS)
   set(PADEPTH_FUZZ_READERS)
-  foreach(f base/printable base/input_limits base/staged_file data/array_io data/dataset_io geometry/rgbd_sample
+  foreach(f base/printable base/input_limits base/staged_file base/output_path data/array_io data/dataset_io geometry/rgbd_sample
       geometry/camera_model geometry/camera_pose synth/pose_pool_io synth/pose_presets geometry/pose_encoding
       geometry/imu_gravity_estimator outputs/depth_output outputs/depth_normalisation geometry/model_input
       geometry/cpp_encoder synth/scene_generator synth/scene_furniture synth/scene_realism synth/scene_geometry

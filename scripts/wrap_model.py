@@ -22,8 +22,10 @@ Examples:
       --mean 0.485,0.456,0.406 --std 0.229,0.224,0.225
 """
 import argparse
+import hashlib
 import json
 import math
+import os
 import sys
 
 import model_source_paths  # this folder's (python puts the script's folder on sys.path); no torch
@@ -31,6 +33,16 @@ import model_source_paths  # this folder's (python puts the script's folder on s
 CONTRACT_FILE = "pose_aware_depth_contract.json"
 CONTRACT_FORMAT = "pose_aware_depth.model/1"
 KINDS = ["metric_depth", "relative_depth", "relative_inverse_depth"]
+
+# The contract loader's bounds (ModelContract in include/pose_aware_depth/inference/model_contract.h;
+# test_relative_model.cpp checks that these agree): a contract outside them is refused by padepth at
+# load, so it is refused here before it is written.
+MAX_INPUT_SIDE = 4096
+MAX_INPUT_PIXELS = 1 << 23
+MAX_LENGTH_M = 1000.0
+MAX_ABS_MEAN = 10.0
+MIN_STD = 1e-4
+MAX_STD = 1e4
 
 
 def make_adapter(inner):
@@ -66,6 +78,34 @@ def triple(text, flag):
     return values
 
 
+def fail(message):
+    sys.exit("wrap_model.py: " + message)
+
+
+def values_may_be_negative(argv, flags):
+    """['--std', '-0.2,0.2,0.2'] -> ['--std=-0.2,0.2,0.2']: argparse takes a value starting with '-'
+    that is not a plain negative number for a flag, and would report a missing value."""
+    out = []
+    i = 0
+    while i < len(argv):
+        if argv[i] in flags and i + 1 < len(argv) and argv[i + 1].startswith("-") and argv[i + 1][1:2].isdigit():
+            out.append(argv[i] + "=" + argv[i + 1])
+            i += 2
+            continue
+        out.append(argv[i])
+        i += 1
+    return out
+
+
+def file_record(path):
+    """The wrapped file by name and content digest: a contract never records where it was made."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return {"name": os.path.basename(path), "digest": "sha256:" + digest.hexdigest()}
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--model", required=True, help="input TorchScript file (torch.jit.trace / torch.jit.script)")
@@ -83,7 +123,7 @@ def main():
                    help="depth range the output is clamped to and scored on, m (relative kinds)")
     p.add_argument("--max-depth-m", type=float, default=10.0, help="upper end of that range, m")
     p.add_argument("--name", default="wrapped", help="architecture name recorded in the contract")
-    a = p.parse_args()
+    a = p.parse_args(values_may_be_negative(sys.argv[1:], ("--mean", "--std", "--min-depth-m", "--max-depth-m")))
 
     if (a.mean is None) != (a.std is None):
         sys.exit("wrap_model.py: give --mean and --std together (or neither for RGB in [-1, 1])")
@@ -94,20 +134,47 @@ def main():
             a.width, a.height = 640 // a.multiple * a.multiple, 480 // a.multiple * a.multiple
     if a.width is None or a.height is None:
         sys.exit("wrap_model.py: give --width and --height (or --multiple M)")
-    if a.width <= 0 or a.height <= 0:
-        sys.exit("wrap_model.py: --width and --height must be positive")
+    if not (0 < a.width <= MAX_INPUT_SIDE and 0 < a.height <= MAX_INPUT_SIDE):
+        fail("--width %d and --height %d must be in 1..%d pixels (padepth refuses larger inputs)"
+             % (a.width, a.height, MAX_INPUT_SIDE))
+    if a.width * a.height > MAX_INPUT_PIXELS:
+        fail("--width x --height = %d pixels is more than padepth accepts (%d, e.g. 4096 x 2048)"
+             % (a.width * a.height, MAX_INPUT_PIXELS))
     if a.multiple is not None and (a.width % a.multiple or a.height % a.multiple):
         sys.exit("wrap_model.py: --width %d and --height %d must divide by --multiple %d"
                  % (a.width, a.height, a.multiple))
-    if not (0 < a.min_depth_m < a.max_depth_m and math.isfinite(a.max_depth_m)):
-        sys.exit("wrap_model.py: need 0 < --min-depth-m < --max-depth-m")
+    if not (0 < a.min_depth_m < a.max_depth_m <= MAX_LENGTH_M):
+        fail("need 0 < --min-depth-m < --max-depth-m <= %g m, got %g and %g" % (MAX_LENGTH_M, a.min_depth_m,
+                                                                                 a.max_depth_m))
     mean = std = None
     if a.mean is not None:
         mean, std = triple(a.mean, "--mean"), triple(a.std, "--std")
-        if not all(v > 0 for v in std):
-            sys.exit("wrap_model.py: --std values must be positive")
+        if not all(abs(v) <= MAX_ABS_MEAN for v in mean):
+            fail("--mean values must lie in [-%g, %g] (of x / 255, e.g. ImageNet 0.485,0.456,0.406), got %s"
+                 % (MAX_ABS_MEAN, MAX_ABS_MEAN, a.mean))
+        if not all(MIN_STD <= v <= MAX_STD for v in std):
+            fail("--std values must lie in [%g, %g] (of x / 255, e.g. ImageNet 0.229,0.224,0.225), got %s"
+                 % (MIN_STD, MAX_STD, a.std))
+    out_dir = os.path.dirname(os.path.abspath(a.out))
+    if not os.path.isdir(out_dir):
+        fail("--out '%s': the folder '%s' does not exist; create it first" % (a.out, out_dir))
+    if os.path.isdir(a.out):
+        fail("--out '%s' is a folder; give the path of the .pt file to write" % a.out)
+    if os.path.exists(a.out) and os.path.samefile(a.out, a.model):
+        fail("--out '%s' is the input --model: writing there would destroy it; choose another --out" % a.out)
 
     import torch  # after the flag checks: a wrong flag is reported without the slow import
+
+    if os.path.exists(a.out):
+        # Replaced only when it is a model with a contract (padepth's rule for model outputs).
+        existing = {CONTRACT_FILE: ""}
+        try:
+            torch.jit.load(a.out, map_location="cpu", _extra_files=existing)
+        except Exception:  # noqa: BLE001 - whatever it is, it is not a model we wrote
+            existing[CONTRACT_FILE] = ""
+        if not existing[CONTRACT_FILE]:
+            fail("--out '%s' exists and is not a model with a pose_aware_depth contract; choose a new --out, or "
+                 "move it away first" % a.out)
 
     extra = {CONTRACT_FILE: ""}
     try:
@@ -123,9 +190,18 @@ def main():
     except Exception as e:  # noqa: BLE001
         sys.exit("wrap_model.py: forward on a 1x3x%dx%d input failed (%s); check --width/--height"
                  % (a.height, a.width, str(e).splitlines()[0]))
-    if not isinstance(y, torch.Tensor) or y.dim() not in (3, 4) or (y.dim() == 4 and y.shape[1] != 1):
-        sys.exit("wrap_model.py: output %s is not N x 1 x H x W or N x H x W depth"
-                 % (tuple(y.shape) if isinstance(y, torch.Tensor) else type(y)))
+    if not isinstance(y, torch.Tensor):
+        fail("the network returns a %s, not a tensor; wrap it so that forward returns the depth tensor "
+             "(N x 1 x H x W or N x H x W)" % type(y).__name__)
+    if y.dim() not in (3, 4) or (y.dim() == 4 and y.shape[1] != 1):
+        shape = " x ".join(str(int(v)) for v in y.shape)
+        hint = ""
+        if y.dim() == 4 and y.shape[-1] == 1:
+            hint = " (channels last: permute to N x 1 x H x W in the network)"
+        elif y.dim() == 4:
+            hint = " (%d channels: a depth network returns one)" % int(y.shape[1])
+        fail("the output on a 1 x 3 x %d x %d input has shape %s, not N x 1 x H x W or N x H x W depth%s"
+             % (a.height, a.width, shape, hint))
     wrapped = module
     if y.dim() == 3 or tuple(y.shape[-2:]) != (a.height, a.width):
         wrapped = make_adapter(module)
@@ -161,7 +237,7 @@ def main():
         depth.pop("normalisation", None)
         depth.pop("formula", None)
     contract["depth"] = depth
-    contract["wrapped_from"] = a.model
+    contract["wrapped_from"] = file_record(a.model)
     contract.setdefault("training", None)
     wrapped.save(a.out, _extra_files={CONTRACT_FILE: json.dumps(contract, indent=1)})
     model_source_paths.rewrite(a.out)  # no paths of this machine in the file

@@ -278,13 +278,21 @@ DatasetEvalOutput evaluateDataset(const DatasetEvalOptions& opt) {
           aj["shift"] = fa.alignment.shift;
           scales.push_back(fa.alignment.scale);
         } else {
-          ++run.frames_refused;
+          // Every refusal says why; a frame without ground truth is counted apart from failed fits.
+          aj["reason"] = fa.reason;
+          if (fa.no_ground_truth) {
+            aj["no_ground_truth"] = true;
+            ++run.frames_without_ground_truth;
+          } else {
+            ++run.frames_refused;
+            ++run.refusal_reasons[fa.reason.substr(0, fa.reason.find(':'))];
+          }
         }
         if (isFloorAlignment(run.align)) {
           aj["support"] = fa.floor.support;
           aj["candidates"] = fa.floor.candidates;
           aj["residual_m"] = fa.floor.ok ? json(fa.floor.residual_m) : json();
-          if (!fa.floor.ok) aj["reason"] = fa.floor.reason;
+          if (!fa.floor.ok) aj["reason"] = fa.floor.reason;  // floor_scale keeps the frame, says why not fitted
           aj["diagnostics"] = floorFrameDiagnostics(fa, run.align, raw, geometry[i], contract, chunk[i].depth,
                                                     rec.pose, depth, run.depth_min_m, run.depth_max_m);
           floor_summary.add(aj["diagnostics"]);
@@ -315,8 +323,14 @@ DatasetEvalOutput evaluateDataset(const DatasetEvalOptions& opt) {
     log << "padepth eval: warning: " << w << "\n";
   }
   if (aligning && run.frames_refused > 0) {
-    log << "padepth eval: note: " << run.frames_refused << " of " << run.frames_listed << " frame(s) had no "
-        << evalAlignmentName(run.align) << " alignment (their pixels count as uncovered)\n";
+    std::string why;
+    for (const auto& kv : run.refusal_reasons) {
+      why += (why.empty() ? "" : "; ") + std::to_string(kv.second) + " x " + kv.first;
+    }
+    log << "padepth eval: note: " << run.frames_refused << " of "
+        << run.frames_listed - static_cast<std::size_t>(run.frames_without_ground_truth)
+        << " frame(s) with ground truth had no " << evalAlignmentName(run.align)
+        << " alignment (their pixels count as uncovered): " << why << "\n";
   }
 
   DatasetEvalOutput result;
@@ -390,6 +404,8 @@ DatasetEvalOutput evaluateDataset(const DatasetEvalOptions& opt) {
                         {"description", evalAlignmentDescription(run.align, contract.output_kind)},
                         {"output_kind", depthOutputKindName(contract.output_kind)},
                         {"frames_refused", run.frames_refused},
+                        {"frames_without_ground_truth", run.frames_without_ground_truth},
+                        {"refusal_reasons", run.refusal_reasons},
                         {"median_scale", median_scale}};
     if (isFloorAlignment(run.align)) {
       out["alignment"]["diagnostics"] = floor_summary.toJson();

@@ -80,14 +80,17 @@ cv::Mat alignedDepth(const cv::Mat& raw_model, const ModelGeometry& geometry, co
     const cv::Mat raw_source = depthToSource(raw_model, geometry);
     if (!oracleAlignment(raw_source, gt, kind,
                          mode == EvalAlignment::kMedian ? OracleAlignment::kMedian : OracleAlignment::kLeastSquares,
-                         c.depth_min_m, c.depth_max_m, &o.alignment)) {
+                         c.depth_min_m, c.depth_max_m, &o.alignment, &o.reason, &o.no_ground_truth)) {
       return uncovered();
     }
     return applyDepthAlignment(raw_source, kind, o.alignment, c.depth_min_m, c.depth_max_m);
   }
   if (mode == EvalAlignment::kFloor) {
     o.floor = alignToFloor(raw_model, geometry.model, prior, kind, floor_options);
-    if (!o.floor.ok) return uncovered();
+    if (!o.floor.ok) {
+      o.reason = o.floor.reason;
+      return uncovered();
+    }
     o.alignment = o.floor.alignment;
   }
   if (mode == EvalAlignment::kFloorScale) {

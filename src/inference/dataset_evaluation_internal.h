@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -90,7 +91,9 @@ struct EvalRun {
   int threads = 0;
   int batch = 0;
   EvalAlignment align = EvalAlignment::kNone;
-  std::int64_t frames_refused = 0;         ///< frames without an alignment (uncovered)
+  std::int64_t frames_refused = 0;         ///< frames with ground truth whose alignment failed (uncovered)
+  std::int64_t frames_without_ground_truth = 0;  ///< oracle modes: nothing to fit on (skipped anyway)
+  std::map<std::string, std::int64_t> refusal_reasons;  ///< failed alignments by reason (up to its first ':')
   std::int64_t invalid_output_pixels = 0;  ///< relative outputs that were NaN or non-positive
   // Pose regressor errors against the truth (predicted source only): sums of |error|.
   double pose_err_pitch = 0.0, pose_err_roll = 0.0, pose_err_height = 0.0;

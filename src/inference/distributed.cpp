@@ -2,6 +2,7 @@
 // handshake, ProcessGroupGloo (NCCL in CUDA builds only), and the collectives of distributed_group.h.
 #include "distributed_group.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
@@ -43,6 +44,13 @@ std::chrono::milliseconds toMs(double s) {
 std::string keyOf(const std::string& key, int rank) { return "padepth/" + key + "/" + std::to_string(rank); }
 
 std::vector<std::uint8_t> bytes(const std::string& s) { return std::vector<std::uint8_t>(s.begin(), s.end()); }
+
+/// Rank 0's greeting in its own store: the other ranks check that they reached a padepth rendezvous.
+constexpr const char* kPeerKey = "padepth/peer";
+constexpr const char* kPeerGreeting = "pose_aware_depth rendezvous 1";
+/// How long a rank that reached the port waits for the greeting (rank 0 sets it right after it opened
+/// the store; a stranger's server never does).
+constexpr double kPeerCheckSeconds = 30.0;
 
 }  // namespace
 
@@ -141,6 +149,37 @@ DistributedSession::DistributedSession(const DistributedEnv& env, const Distribu
     throw InputError("rank " + std::to_string(env.rank) + ": cannot reach rank 0's rendezvous store at " + where +
                      " within " + std::to_string(options.timeout_s) + " s (" + firstLine(e.what()) +
                      "): check MASTER_ADDR / MASTER_PORT and that rank 0 started (see its log)");
+  }
+  // Whoever listens at MASTER_ADDR:MASTER_PORT must be padepth's rank 0: it greets first thing, and
+  // the others wait a bounded time for the greeting (a stranger's server never sends it).
+  try {
+    if (env.rank == 0) {
+      s.store->set(kPeerKey, bytes(kPeerGreeting));
+      return;
+    }
+    const double wait_s = std::min(options.timeout_s, kPeerCheckSeconds);
+    std::string got;
+    try {
+      s.store->wait({kPeerKey}, toMs(wait_s));
+      const std::vector<std::uint8_t> v = s.store->get(kPeerKey);
+      got.assign(v.begin(), v.end());
+    } catch (const std::exception& e) {
+      throw InputError("rank " + std::to_string(env.rank) + ": the server at " + where + " did not answer as " +
+                       "padepth's rank 0 within " + std::to_string(wait_s) + " s (" + firstLine(e.what()) +
+                       "): another program may be listening on port " + std::to_string(env.master_port) +
+                       "; choose a free MASTER_PORT for every rank (padepth train --nproc: --master-port 0 picks one)");
+    }
+    if (got != kPeerGreeting) {
+      throw InputError("rank " + std::to_string(env.rank) + ": the rendezvous at " + where + " is not padepth's (it "
+                       "holds '" + firstLine(got).substr(0, 60) + "'): another program uses port " +
+                       std::to_string(env.master_port) + "; choose a free MASTER_PORT for every rank");
+    }
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw InputError("rank " + std::to_string(env.rank) + ": the rendezvous at " + where + " failed (" +
+                     firstLine(e.what()) + "): is another program listening on port " +
+                     std::to_string(env.master_port) + "? choose a free MASTER_PORT for every rank");
   }
 }
 

@@ -86,8 +86,12 @@ ModelContract ModelContract::fromJson(const std::string& text, const std::string
                        " and " + std::to_string(sd.size()));
     }
     for (int i = 0; i < 3; ++i) {
-      if (!std::isfinite(mean[i]) || !(std::isfinite(sd[i]) && sd[i] > 0)) {
-        fail(source, "input.mean must be finite and input.std positive");
+      if (!(std::abs(mean[i]) <= kMaxAbsMean) || !(sd[i] >= kMinStd && sd[i] <= kMaxStd)) {
+        std::ostringstream m;
+        m << "input.mean must lie in [-" << kMaxAbsMean << ", " << kMaxAbsMean << "] and input.std in [" << kMinStd
+          << ", " << kMaxStd << "] (of x / 255, e.g. ImageNet 0.485 and 0.229), got mean " << mean[i] << " and std "
+          << sd[i] << " for channel " << i;
+        fail(source, m.str());
       }
       c.mean[i] = mean[i];
       c.stddev[i] = sd[i];

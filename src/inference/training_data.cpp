@@ -1,16 +1,22 @@
 // Training modes and training data sources (no Torch here).
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <set>
 #include <sstream>
 
 #include "pose_aware_depth/core/data/dataset_io.h"
+#include "pose_aware_depth/core/data/depth_plausibility.h"
 #include "pose_aware_depth/core/base/error.h"
 #include "pose_aware_depth/inference/trainer.h"
 
 namespace pose_aware_depth {
 
 namespace {
+
+/// Training frames whose depth is looked at before the first step (spread over the list).
+constexpr std::size_t kFramesLookedAt = 16;
+
 struct ModeRow {
   TrainMode mode;
   const char* name;
@@ -184,6 +190,19 @@ TrainingData openTrainingData(const std::string& data_dir, const std::string& tr
   data.train = std::make_shared<DatasetSamples>(reader, train_ids, train_path);
   data.val = std::make_shared<DatasetSamples>(reader, val_ids, val_path);
 
+  // The frames are looked at before the first step: depth that cannot be right (all invalid, or in
+  // the wrong unit) would train to NaN and fail only at validation, after the compute is spent.
+  {
+    DepthPlausibility plausibility;
+    const std::size_t n = train_ids.size(), m = std::min<std::size_t>(n, kFramesLookedAt);
+    for (std::size_t j = 0; j < m; ++j) {
+      const std::size_t i = m == 1 ? 0 : j * (n - 1) / (m - 1);
+      plausibility.add(reader->frame(reader->indexOfId(train_ids[i])).depth);
+    }
+    const std::string problem = plausibility.problem(train_path + " (" + std::to_string(m) + " frames of " +
+                                                     data_dir + " looked at)");
+    if (!problem.empty()) throw InputError(problem + "; not training on it (fix or regenerate the dataset)");
+  }
   const std::set<std::int64_t> train_set(train_ids.begin(), train_ids.end());
   for (std::int64_t id : val_ids) {
     if (train_set.count(id)) {

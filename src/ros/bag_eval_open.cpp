@@ -49,7 +49,7 @@ std::string fileHead(const fs::path& path, std::size_t max_bytes) {
 // reindexed into a copy in a folder under temp_dir with `rosbag reindex` when allowed; *reindex_dir
 // owns that folder (removed when the caller is done, whatever happens). *damage says what is wrong
 // with the bag ("" for a sound bag). Returns the path read.
-std::string openBag(const BagEvalOptions& o, rosbag::Bag* bag, WarningLog* warnings, json* source,
+std::string openBag(const BagEvalOptions& o, rosbag::Bag* bag, Warnings* warnings, json* source,
                     ScopedFolder* reindex_dir, std::string* damage) {
   const std::string& path = o.bag_path;
   std::error_code ec;
@@ -119,11 +119,11 @@ void BagEvalRun::openInput() {
   // Errors about the bag's content say first that the bag was damaged: a reindexed copy of a cut
   // bag may hold nothing, and "the bag is empty" alone would hide why.
   const std::string bag_name = "bag '" + o.bag_path + "'" + (damage.empty() ? std::string() : " (" + damage + ")");
-  t = BagEvalTopics{withSlash(o.topics.image), withSlash(o.topics.info), withSlash(o.topics.gt),
-                    withSlash(o.topics.imu), withSlash(o.topics.tf), withSlash(o.topics.tf_static)};
+  t = BagEvalTopics{slashed(o.topics.image), slashed(o.topics.info), slashed(o.topics.gt),
+                    slashed(o.topics.imu), slashed(o.topics.tf), slashed(o.topics.tf_static)};
   {
     rosbag::View all(bag);
-    for (const rosbag::ConnectionInfo* c : all.getConnections()) topics[withSlash(c->topic)].datatype = c->datatype;
+    for (const rosbag::ConnectionInfo* c : all.getConnections()) topics[slashed(c->topic)].datatype = c->datatype;
     for (auto& kv : topics) kv.second.messages = rosbag::View(bag, rosbag::TopicQuery(kv.first)).size();
     if (all.size() > 0) {
       bag_begin = all.getBeginTime();

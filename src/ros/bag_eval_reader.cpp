@@ -132,7 +132,7 @@ void BagEvalRun::streamBag() {
     rosbag::View view(bag, rosbag::TopicQuery(stream_topics));
     for (const rosbag::MessageInstance& m : view) {
       if (stop) break;
-      const std::string topic = withSlash(m.getTopic());
+      const std::string topic = slashed(m.getTopic());
       now = std::max(now, m.getTime());
       if (out && o.write_bag_inputs) out->write(m.getTopic(), m.getTime(), m, m.getConnectionHeader());
       if (m.getMD5Sum() != "*" && topic != t.tf_static) {
@@ -177,7 +177,7 @@ void BagEvalRun::streamBag() {
             if (!ip.ok()) {
               ++n_bad_image;
               warnings.add("bad_image:" + ip.what, t.image + ": " + ip.what + " (image stamp " +
-                                                       fmtStamp(msg->header.stamp) + "); frame skipped. Fix: " + ip.fix);
+                                                       stampText(msg->header.stamp) + "); frame skipped. Fix: " + ip.fix);
             } else {
               images[msg->header.stamp] = cv_bridge::CvImage(msg->header, "rgb8", rgb).toImageMsg();
             }
@@ -190,7 +190,7 @@ void BagEvalRun::streamBag() {
             const ros_conv::InputProblem ip = ros_conv::depthFromCompressed(*msg, &depth);
             if (!ip.ok()) {
               ++n_bad_gt;
-              warnings.add("bad_gt:" + ip.what, t.gt + ": " + ip.what + " (stamp " + fmtStamp(msg->header.stamp) +
+              warnings.add("bad_gt:" + ip.what, t.gt + ": " + ip.what + " (stamp " + stampText(msg->header.stamp) +
                                                     "); frame not scored. Fix: " + ip.fix);
             } else {
               gts[msg->header.stamp] = ros_conv::depthToMsg(depth, msg->header);
@@ -220,14 +220,14 @@ void BagEvalRun::streamBag() {
       }
       if (!why.empty()) {
         ++n_undecodable;
-        warnings.add("undecodable", "a message on " + topic + " at bag time " + fmtStamp(m.getTime()) +
+        warnings.add("undecodable", "a message on " + topic + " at bag time " + stampText(m.getTime()) +
                                         " cannot be decoded (" + why + "); skipped");
       }
       processReady(now, false);
     }
   } catch (const std::exception& e) {
     complete = false;
-    stop_reason = "reading the bag stopped at bag time " + fmtStamp(now) + " (" +
+    stop_reason = "reading the bag stopped at bag time " + stampText(now) + " (" +
                   std::to_string((now - bag_begin).toSec()) + " s into it): " + e.what() +
                   "; the results cover the frames before that (corrupt or truncated bag?)";
     warnings.add("read_error", stop_reason);

@@ -23,6 +23,7 @@
 
 #include "pose_aware_depth/ros/bag_eval.h"
 #include "pose_aware_depth/ros/tf_lookup.h"
+#include "bag_convert_support.h"
 
 namespace pose_aware_depth {
 namespace bag_eval_internal {
@@ -31,49 +32,10 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
-inline std::string withSlash(const std::string& topic) {
-  if (topic.empty() || topic[0] == '/') return topic;
-  return "/" + topic;
-}
-
-inline std::string fmtStamp(const ros::Time& t) {
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), "%.6f", t.toSec());
-  return buf;
-}
-
-/// First-occurrence warnings with counts: the report lists each kind once.
-class WarningLog {
- public:
-  explicit WarningLog(std::function<void(const std::string&)> sink) : sink_(std::move(sink)) {}
-  void add(const std::string& kind, const std::string& text) {
-    auto it = entries_.find(kind);
-    if (it == entries_.end()) {
-      order_.push_back(kind);
-      entries_[kind] = {text, 1};
-      if (sink_) sink_(text);
-    } else {
-      ++it->second.count;
-    }
-  }
-  std::vector<std::string> lines() const {
-    std::vector<std::string> out;
-    for (const std::string& k : order_) {
-      const Entry& e = entries_.at(k);
-      out.push_back(e.count > 1 ? e.text + " [" + std::to_string(e.count) + " times]" : e.text);
-    }
-    return out;
-  }
-
- private:
-  struct Entry {
-    std::string text;
-    std::int64_t count = 0;
-  };
-  std::function<void(const std::string&)> sink_;
-  std::map<std::string, Entry> entries_;
-  std::vector<std::string> order_;
-};
+// Topic names, stamps and first-occurrence warnings as bag-to-dataset has them (one copy).
+using bag_convert::slashed;
+using bag_convert::stampText;
+using bag_convert::Warnings;
 
 struct TopicInfo {
   std::string datatype;
@@ -124,7 +86,7 @@ struct BagEvalRun {
   const BagEvalOptions& o;
   const bool oracle;
   BagEvalResult& result;
-  WarningLog warnings;
+  Warnings warnings;
   EvalReport& report;
 
   // ---- models ----

@@ -6,6 +6,8 @@
 #include "pose_aware_depth/core/base/error.h"
 #include "pose_aware_depth/core/geometry/camera_pose.h"
 #include "pose_aware_depth/inference/model_contract.h"
+#include "pose_aware_depth/PosePrior.h"
+#include "pose_aware_depth/ros/bag_output.h"
 #include "pose_aware_depth/ros/conversions.h"
 
 #include "bag_eval_run.h"
@@ -36,7 +38,7 @@ typename Map::iterator nearest(Map& m, const ros::Time& t, double tol) {
 }  // namespace
 
 void BagEvalRun::processFrame(const ros::Time& stamp, const sensor_msgs::ImageConstPtr& img) {
-  const std::string at = " (image stamp " + fmtStamp(stamp) + ")";
+  const std::string at = " (image stamp " + stampText(stamp) + ")";
   const auto info_it = nearest(infos, stamp, o.stamp_tolerance_s);
   if (info_it == infos.end()) {
     ++n_no_info;
@@ -102,7 +104,7 @@ void BagEvalRun::processFrame(const ros::Time& stamp, const sensor_msgs::ImageCo
     const TfResult h = lookup.lookup(o.true_floor_frame, cam, gt->header.stamp, 0.0);
     if (!g.ok || !h.ok) {
       ++n_no_true_pose;
-      warnings.add("no_true_pose", "no true pose from tf at the ground-truth stamp " + fmtStamp(gt->header.stamp) + ": " +
+      warnings.add("no_true_pose", "no true pose from tf at the ground-truth stamp " + stampText(gt->header.stamp) + ": " +
                                        (g.ok ? h.error : g.error) + "; frame not scored (the bag needs " +
                                        o.true_gravity_frame + " -> ... -> " + cam + " and " + o.true_floor_frame +
                                        " -> ... -> " + cam + " in tf; choose the frames with --true-gravity-frame / "
@@ -163,10 +165,17 @@ void BagEvalRun::processFrame(const ros::Time& stamp, const sensor_msgs::ImageCo
       if (res[i].outcome != FrameOutcome::kDepth) continue;
       const std::string ns = "/bag_eval/" + labels[i];
       std_msgs::Header hd = img->header;
-      out->write(ns + "/depth/image", stamp, *ros_conv::depthToMsg(res[i].depth, hd));
-      out->write(ns + "/depth/camera_info", stamp, *ros_conv::cameraInfoFor(res[i].intrinsics, hd));
-      out->write(ns + "/pose_prior", stamp, ros_conv::posePriorToMsg(res[i].prior, hd));
-      if (!res[i].cpp_map.empty()) out->write(ns + "/cpp_map", stamp, *ros_conv::depthToMsg(res[i].cpp_map, hd));
+      // Marked as padepth's (bag_output.h): a later --write-bag may replace this file, never a recording.
+      out->write(ns + "/depth/image", stamp, *ros_conv::depthToMsg(res[i].depth, hd),
+                 padepthConnectionHeader<sensor_msgs::Image>(ns + "/depth/image"));
+      out->write(ns + "/depth/camera_info", stamp, *ros_conv::cameraInfoFor(res[i].intrinsics, hd),
+                 padepthConnectionHeader<sensor_msgs::CameraInfo>(ns + "/depth/camera_info"));
+      out->write(ns + "/pose_prior", stamp, ros_conv::posePriorToMsg(res[i].prior, hd),
+                 padepthConnectionHeader<PosePrior>(ns + "/pose_prior"));
+      if (!res[i].cpp_map.empty()) {
+        out->write(ns + "/cpp_map", stamp, *ros_conv::depthToMsg(res[i].cpp_map, hd),
+                   padepthConnectionHeader<sensor_msgs::Image>(ns + "/cpp_map"));
+      }
     }
   }
   if (!scorable) return;

@@ -7,8 +7,6 @@
 #include <fstream>
 #include <map>
 
-#include <unistd.h>
-
 #include <ros/serialization.h>
 #include <rosbag/bag.h>
 #include <rosbag/exceptions.h>
@@ -17,112 +15,36 @@
 #include <sensor_msgs/CompressedImage.h>
 #include <sensor_msgs/Image.h>
 #include <sensor_msgs/Imu.h>
+#include <console_bridge/console.h>
 #include <tf2/buffer_core.h>
 #include <tf2_msgs/TFMessage.h>
 
 #include "pose_aware_depth/core/geometry/camera_pose.h"
 #include "pose_aware_depth/core/data/dataset_io.h"
+#include "pose_aware_depth/core/data/depth_plausibility.h"
 #include "pose_aware_depth/core/base/error.h"
+#include "pose_aware_depth/core/base/output_path.h"
+#include "pose_aware_depth/core/base/staging_folder.h"
+#include "pose_aware_depth/core/base/stop_signals.h"
 #include "pose_aware_depth/ros/compressed_image.h"
 #include "pose_aware_depth/ros/conversions.h"
 #include "pose_aware_depth/ros/tf_lookup.h"
+#include "bag_convert_support.h"
 
 namespace pose_aware_depth {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
 
+using namespace bag_convert;
+
 namespace {
 
 constexpr const char* kImageType = "sensor_msgs/Image";
 constexpr const char* kCompressedType = "sensor_msgs/CompressedImage";
-
-std::string slashed(const std::string& topic) { return topic.empty() || topic[0] == '/' ? topic : "/" + topic; }
-
-std::string stampText(const ros::Time& t) {
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), "%.6f", t.toSec());
-  return buf;
-}
-
-/// Each kind of warning once (the sink sees the first), with a count.
-class Warnings {
- public:
-  explicit Warnings(std::function<void(const std::string&)> sink) : sink_(std::move(sink)) {}
-  void add(const std::string& kind, const std::string& text) {
-    auto it = seen_.find(kind);
-    if (it != seen_.end()) {
-      ++it->second.second;
-      return;
-    }
-    order_.push_back(kind);
-    seen_[kind] = {text, 1};
-    if (sink_) sink_(text);
-  }
-  std::vector<std::string> lines() const {
-    std::vector<std::string> out;
-    for (const std::string& k : order_) {
-      const auto& e = seen_.at(k);
-      out.push_back(e.second > 1 ? e.first + " [" + std::to_string(e.second) + " times]" : e.first);
-    }
-    return out;
-  }
-
- private:
-  std::function<void(const std::string&)> sink_;
-  std::map<std::string, std::pair<std::string, std::int64_t>> seen_;
-  std::vector<std::string> order_;
-};
-
-/// The entry with the stamp nearest to t within tol, or end().
-template <class Map>
-typename Map::iterator nearestStamp(Map& m, const ros::Time& t, double tol) {
-  auto best = m.end();
-  double best_dt = tol;
-  const ros::Time lo = t.toSec() > tol ? t - ros::Duration(tol) : ros::Time(0, 0);
-  for (auto it = m.lower_bound(lo); it != m.end() && it->first <= t + ros::Duration(tol); ++it) {
-    const double dt = std::abs((it->first - t).toSec());
-    if (dt <= best_dt) {
-      best_dt = dt;
-      best = it;
-    }
-  }
-  return best;
-}
-
-/// A colour or depth message of either type (one of the pointers is set).
-struct ImageMsg {
-  sensor_msgs::ImageConstPtr raw;
-  sensor_msgs::CompressedImageConstPtr compressed;
-  const std_msgs::Header& header() const { return raw ? raw->header : compressed->header; }
-};
-
-/// Angle (deg) and distance (m) between two camera poses.
-struct Motion {
-  bool from_tf = false;
-  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();  // gravity_frame <- camera (from_tf)
-  CameraPose prior;
-};
-
-void motionBetween(const Motion& a, const Motion& b, double* deg, double* m) {
-  if (a.from_tf && b.from_tf) {
-    const Eigen::AngleAxisd d(a.T.linear().transpose() * b.T.linear());
-    *deg = std::abs(d.angle()) * 180.0 / M_PI;
-    *m = (a.T.translation() - b.T.translation()).norm();
-    return;
-  }
-  const Eigen::Vector3d ga = gravityFromPitchRoll(a.prior.pitch, a.prior.roll);
-  const Eigen::Vector3d gb = gravityFromPitchRoll(b.prior.pitch, b.prior.roll);
-  *deg = std::acos(std::max(-1.0, std::min(1.0, ga.dot(gb)))) * 180.0 / M_PI;
-  *m = std::abs(a.prior.height - b.prior.height);
-}
-
-bool hasBagMagic(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  char buf[13] = {0};
-  f.read(buf, 13);
-  return f.gcount() == 13 && std::memcmp(buf, "#ROSBAG V2.0\n", 13) == 0;
-}
+/// Stamps on a topic that go back by more than this start a new pass (late tf or IMU messages stay
+/// well within it; a bag loop jumps back by the bag's length).
+constexpr double kTimeJumpS = 3.0;
 
 }  // namespace
 
@@ -145,11 +67,15 @@ BagToDatasetResult bagToDataset(const BagToDatasetOptions& o) {
                      "guess): use imu, tf or fixed");
   }
   if (o.out_dir.empty()) throw InputError("--out: no output folder given");
+  OutputRequest out_request = datasetFolderOutput("--out", o.out_dir);
+  out_request.overwrite_flag = true;
+  out_request.overwrite = o.overwrite;
+  out_request.inputs = o.inputs;
+  out_request.inputs.emplace_back("--bag", o.bag_path);
+  // First, what a killed earlier run left (an output moved aside goes back): then the check sees it.
+  removeStaleStaging(o.out_dir);
+  const std::string out_dir = checkOutputPath(out_request);
   std::error_code ec;
-  const fs::path out(o.out_dir);
-  if (fs::exists(out, ec) && !o.overwrite) {
-    throw InputError("--out '" + o.out_dir + "' exists already: choose a new folder, or pass --overwrite to replace it");
-  }
   PosePolicy policy = o.pose;
   policy.imu_wait_s = 0.0;  // offline: the IMU data is already there
   policy.tf_timeout_s = 0.0;
@@ -215,23 +141,15 @@ BagToDatasetResult bagToDataset(const BagToDatasetOptions& o) {
     throw InputError("bag '" + path + "' has no tf (" + t.tf + ", " + t.tf_static + "), which pose source " +
                      poseSourceName(pose_source.policy().source) + " / height source " +
                      heightSourceName(pose_source.policy().height_source) +
-                     " needs; choose --pose-source / --height-source fixed with --fixed-height, or record tf. "
+                     " needs; record tf, or choose --pose-source fixed (the fixed pose of --config: fixed_pitch_deg, "
+                     "fixed_roll_deg, fixed_height_m; default level at " + fixedText(kDefaultFixedHeightM) +
+                     " m), or a --config with height_source: fixed and fixed_height_m beside pose_source: imu. "
                      "Topics in the bag:" + listing());
   }
 
-  // ---- temporary output folder ----
-  const fs::path parent = out.has_parent_path() ? out.parent_path() : fs::path(".");
-  fs::create_directories(parent, ec);
-  const fs::path tmp = parent / (out.filename().string() + ".partial-" + std::to_string(::getpid()));
-  fs::remove_all(tmp, ec);
-  struct TmpGuard {
-    fs::path p;
-    bool keep = false;
-    ~TmpGuard() {
-      std::error_code e;
-      if (!keep) fs::remove_all(p, e);
-    }
-  } guard{tmp};
+  // ---- staging folder: renamed onto --out when complete, removed when the run fails or is stopped ----
+  StagingFolder staging(out_dir);
+  const fs::path tmp(staging.path());
   createDatasetFolder(tmp.string(), /*overwrite=*/false);
 
   // ---- streaming ----
@@ -247,13 +165,23 @@ BagToDatasetResult bagToDataset(const BagToDatasetOptions& o) {
       if (!buffer.setTransform(x, "bag", is_static)) ++n_tf_rejected;
     }
   };
+  // tf2 logs every transform it rejects (TF_REPEATED_DATA on a looped bag: hundreds of lines, also
+  // under --quiet); they are counted here and reported once instead.
+  const console_bridge::LogLevel log_level = console_bridge::getLogLevel();
+  console_bridge::setLogLevel(console_bridge::CONSOLE_BRIDGE_LOG_ERROR);
+  struct LogLevelGuard {
+    console_bridge::LogLevel level;
+    ~LogLevelGuard() { console_bridge::setLogLevel(level); }
+  } log_guard{log_level};
+  std::vector<tf2_msgs::TFMessage::ConstPtr> statics;
   if (have_static) {
     rosbag::View sv(bag, rosbag::TopicQuery(t.tf_static));
     for (const rosbag::MessageInstance& m : sv) {
       const tf2_msgs::TFMessage::ConstPtr msg = m.instantiate<tf2_msgs::TFMessage>();
-      if (msg) feedTf(*msg, true);
+      if (msg) statics.push_back(msg);
     }
   }
+  for (const auto& msg : statics) feedTf(*msg, true);
 
   std::map<ros::Time, ImageMsg> images, depths;
   std::map<ros::Time, sensor_msgs::CameraInfoConstPtr> infos;
@@ -262,17 +190,19 @@ BagToDatasetResult bagToDataset(const BagToDatasetOptions& o) {
                         "frames_written", "skipped_waiting_for_pose", "skipped_stale_pose", "skipped_every",
                         "skipped_little_motion", "skipped_no_camera_info", "skipped_no_depth", "skipped_bad_image",
                         "skipped_bad_camera_info", "skipped_bad_depth", "skipped_size_changed",
-                        "undecodable_messages", "depth_unmatched"}) {
+                        "undecodable_messages", "depth_unmatched", "time_jumps"}) {
     n[k] = 0;
   }
   std::vector<FrameRecord> records;
   FloorPoseCheckSummary floor_check;
+  DepthPlausibility plausibility;  // depth that cannot be right is not written
   std::int64_t image_index = 0;
   bool have_kept = false;
   Motion last_kept;
   int width = 0, height = 0;
 
   auto processFrame = [&](const ros::Time& stamp, const ImageMsg& img) {
+    throwIfStopRequested();
     const std::int64_t index = image_index++;
     const std::string at = " (image " + std::to_string(index) + ", stamp " + stampText(stamp) + ")";
     FrameInput in;
@@ -290,8 +220,8 @@ BagToDatasetResult bagToDataset(const BagToDatasetOptions& o) {
     }
     if (step.outcome == FrameOutcome::kSkippedStale || step.prior.stale) {
       ++n["skipped_stale_pose"];
-      warnings.add("stale", "stale pose" + at + ": " + step.status + "; frame skipped (raise --max-pose-age if the "
-                            "pose source is slower than that)");
+      warnings.add("stale", "stale pose" + at + ": " + step.status + "; frame skipped (raise max_pose_age in the --config "
+                            "file if the pose source is slower than that)");
       return;
     }
     if (index % o.every != 0) {
@@ -397,6 +327,7 @@ BagToDatasetResult bagToDataset(const BagToDatasetOptions& o) {
     rec.T_world_cam = Eigen::Isometry3d::Identity();
     rec.T_world_cam.linear() = worldFromCameraRotation(0.0, step.pose.pitch, step.pose.roll);
     rec.T_world_cam.translation() = Eigen::Vector3d(0.0, 0.0, step.pose.height);
+    plausibility.add(depth);
     writeFrameImages(tmp.string(), rec.id, rgb, depth);
     if (o.floor_check_every > 0 && static_cast<std::int64_t>(records.size()) % o.floor_check_every == 0) {
       floor_check.add(checkPoseAgainstFloor(depth, ci.intrinsics, step.pose));
@@ -440,26 +371,64 @@ BagToDatasetResult bagToDataset(const BagToDatasetOptions& o) {
     out->raw = m.instantiate<sensor_msgs::Image>();
     return static_cast<bool>(out->raw);
   };
+  // A recording whose stamps jump back (a looped `rosbag play` recorded again, concatenated bags) is
+  // converted pass by pass: the pending frames of a pass are finished, then its tf buffer and IMU state
+  // are cleared (as the nodelet does on a time jump), and the new pass runs on its own clock (stamp
+  // time = bag time - pass_offset), so its frames are paired and posed like the first pass's.
+  ros::Duration pass_offset(0.0);
+  std::map<std::string, ros::Time> pass_latest;  // newest stamp per topic in this pass
+  auto newPassIf = [&](const std::string& topic, const ros::Time& stamp, const ros::Time& bag_time) {
+    ros::Time& latest = pass_latest[topic];
+    if (stamp + ros::Duration(kTimeJumpS) >= latest) {
+      latest = std::max(latest, stamp);
+      return;
+    }
+    const double back = (latest - stamp).toSec();
+    processReady(bag_time - pass_offset, true);
+    n["depth_unmatched"] += static_cast<std::int64_t>(depths.size());
+    images.clear();
+    depths.clear();
+    infos.clear();
+    buffer.clear();
+    for (const auto& msg : statics) feedTf(*msg, true);
+    pose_source.resetImu();
+    pass_latest.clear();
+    pass_latest[topic] = stamp;
+    pass_offset = bag_time - stamp;
+    ++n["time_jumps"];
+    warnings.add("time_jump", "stamps on " + topic + " jump back by " + fixedText(back) + " s at bag time " +
+                                  stampText(bag_time) + " (a looped or concatenated recording): the rest is "
+                                  "converted as a new pass, with tf and the IMU filter started afresh");
+  };
+  auto stampOf = [](const tf2_msgs::TFMessage& m) {
+    ros::Time t;
+    for (const geometry_msgs::TransformStamped& tr : m.transforms) t = std::max(t, tr.header.stamp);
+    return t;
+  };
   try {
     rosbag::View view(bag, rosbag::TopicQuery(stream));
     for (const rosbag::MessageInstance& m : view) {
+      throwIfStopRequested();
       const std::string topic = slashed(m.getTopic());
       now = std::max(now, m.getTime());
       try {
         if (topic == t.tf) {
           const tf2_msgs::TFMessage::ConstPtr msg = m.instantiate<tf2_msgs::TFMessage>();
           if (!msg) throw ros::serialization::StreamOverrunException("not a tf2_msgs/TFMessage");
+          newPassIf(topic, stampOf(*msg), now);
           feedTf(*msg, false);
           ++n["tf_messages"];
         } else if (topic == t.imu) {
           const sensor_msgs::Imu::ConstPtr msg = m.instantiate<sensor_msgs::Imu>();
           if (!msg) throw ros::serialization::StreamOverrunException("not a sensor_msgs/Imu");
           ++n["imu_messages"];
+          newPassIf(topic, msg->header.stamp, now);
           pose_source.addImu(ros_conv::imuFromMsg(*msg), msg->header.frame_id);
         } else if (topic == t.info) {
           const sensor_msgs::CameraInfo::ConstPtr msg = m.instantiate<sensor_msgs::CameraInfo>();
           if (!msg) throw ros::serialization::StreamOverrunException("not a sensor_msgs/CameraInfo");
           ++n["camera_infos"];
+          newPassIf(topic, msg->header.stamp, now);
           infos[msg->header.stamp] = msg;
         } else {
           // The colour and depth topics may be the same only by mistake; colour wins.
@@ -468,6 +437,7 @@ BagToDatasetResult bagToDataset(const BagToDatasetOptions& o) {
           if (!readImage(m, (is_image ? image_type : depth_type) == kCompressedType, &msg)) {
             throw ros::serialization::StreamOverrunException("not a " + (is_image ? image_type : depth_type));
           }
+          newPassIf(topic, msg.header().stamp, now);
           if (is_image) {
             ++n["colour_images"];
             images[msg.header().stamp] = msg;
@@ -481,19 +451,22 @@ BagToDatasetResult bagToDataset(const BagToDatasetOptions& o) {
         warnings.add("undecodable:" + topic, "a message on " + topic + " at bag time " + stampText(m.getTime()) +
                                                  " cannot be decoded (" + e.what() + "); skipped");
       }
-      processReady(now, false);
+      processReady(now - pass_offset, false);
     }
+  } catch (const StopRequested&) {
+    throw;
   } catch (const std::exception& e) {
     complete = false;
     warnings.add("read_error", "reading the bag stopped at bag time " + stampText(now) + ": " + e.what() +
                                    "; the dataset holds the frames before that (corrupt or truncated bag?)");
   }
-  processReady(now, true);
+  processReady(now - pass_offset, true);
   n["depth_unmatched"] += static_cast<std::int64_t>(depths.size());
   bag.close();
   if (n_tf_rejected > 0) {
-    warnings.add("tf_rejected", std::to_string(n_tf_rejected) + " transform(s) were rejected by tf2 (NaN, "
-                                                                "unnormalised quaternion or empty frame ids)");
+    warnings.add("tf_rejected", std::to_string(n_tf_rejected) + " transform(s) were rejected by tf2: a stamp "
+                                                                "already in its buffer (the same transform twice), "
+                                                                "NaN, an unnormalised quaternion or an empty frame id");
   }
 
   BagToDatasetResult result;
@@ -501,8 +474,12 @@ BagToDatasetResult bagToDataset(const BagToDatasetOptions& o) {
     result.floor_check = floor_check.toJson(o.floor_check_thresholds);
     result.floor_check["every"] = o.floor_check_every;
     result.floor_check_warning = floor_check.warning(o.floor_check_thresholds);
+    result.floor_check_not_judged = floor_check.notJudgedReason(o.floor_check_thresholds);
     if (!result.floor_check_warning.empty()) {
       warnings.add("floor_check", "floor check: " + result.floor_check_warning);
+    }
+    if (!result.floor_check_not_judged.empty()) {
+      warnings.add("floor_check", "floor check: " + result.floor_check_not_judged);
     }
   }
   result.complete = complete;
@@ -516,6 +493,11 @@ BagToDatasetResult bagToDataset(const BagToDatasetOptions& o) {
     throw InputError("bag '" + path + "': no frame could be converted, nothing was written (" +
                      std::to_string(n["colour_images"]) + " colour images read)" +
                      (why.empty() ? std::string() : ". Reasons:" + why));
+  }
+
+  const std::string depth_problem = plausibility.problem("depth on " + t.gt);
+  if (!depth_problem.empty()) {
+    throw InputError("bag '" + path + "': " + depth_problem + "; nothing was written (check --gt-topic)");
   }
 
   // ---- splits: contiguous blocks of time ----
@@ -566,22 +548,7 @@ BagToDatasetResult bagToDataset(const BagToDatasetOptions& o) {
   writeMetaJson((tmp / "meta.json").string(), meta);
 
   // ---- publish: the old folder goes only once the new one is complete ----
-  if (fs::exists(out, ec)) {
-    const fs::path old = parent / (out.filename().string() + ".old-" + std::to_string(::getpid()));
-    fs::rename(out, old, ec);
-    if (ec) throw InputError("--out '" + o.out_dir + "' cannot be replaced: " + ec.message());
-    fs::rename(tmp, out, ec);
-    if (ec) {
-      std::error_code e2;
-      fs::rename(old, out, e2);
-      throw InputError("--out '" + o.out_dir + "' cannot be written: " + ec.message());
-    }
-    fs::remove_all(old, ec);
-  } else {
-    fs::rename(tmp, out, ec);
-    if (ec) throw InputError("--out '" + o.out_dir + "' cannot be written: " + ec.message());
-  }
-  guard.keep = true;
+  staging.publish();
   return result;
 }
 

@@ -5,6 +5,7 @@
 #include <diagnostic_msgs/DiagnosticStatus.h>
 
 #include "pose_aware_depth/inference/model_contract.h"
+#include "pose_aware_depth/ros/problem_causes.h"
 
 namespace pose_aware_depth {
 
@@ -38,6 +39,15 @@ void DepthNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
   rate_predict_sum_ = s.predict_ms_sum;
   rate_overhead_sum_ = s.overhead_ms_sum;
   rate_latency_sum_ = s.latency_ms_sum;
+  // The causes of this interval: every warned problem by kind, and the frames skipped as stale or
+  // waiting for a pose; the most frequent one names the problem in the summary.
+  std::map<std::string, std::uint64_t> problems = s.input_problems;
+  problems["pose_stale"] = s.skipped_stale;
+  problems["waiting_for_pose"] = s.frames_waiting;
+  std::map<std::string, std::string> last = s.last_problem;
+  last["pose_stale"] = last["waiting_for_pose"] = s.pose_status;
+  const DominantCause cause = dominantCause(problems, rate_problems_, last);
+  rate_problems_ = problems;
 
   if (!pipeline_) {
     stat.summary(DiagnosticStatus::ERROR, "model not loaded: " + init_error_);
@@ -48,6 +58,8 @@ void DepthNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
   } else if (s.received == 0) {
     stat.summary(DiagnosticStatus::WARN, "no frames received on " + (compressed_input_ ? compressed_topic_ : image_topic_) +
                                              " + " + info_topic_);
+  } else if ((s.published == 0 || out_rate == 0.0) && !cause.cause.empty() && cause.cause != "waiting for pose") {
+    stat.summary(DiagnosticStatus::WARN, "no depth published recently: " + cause.text());
   } else if (s.waiting_for_pose) {
     stat.summary(DiagnosticStatus::WARN, "waiting for pose: " + s.pose_status);
   } else if (s.published == 0 || out_rate == 0.0) {
@@ -127,12 +139,13 @@ void DepthNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
   stat.add("size_changes", s.size_changes);
   stat.add("imu_received", s.imu_received);
   stat.add("imu_rejected", s.imu_rejected);
-  std::uint64_t problems = 0;
+  std::uint64_t problems_total = 0;
   for (const auto& kv : s.input_problems) {
     stat.add("input_problem." + kv.first, kv.second);
-    problems += kv.second;
+    problems_total += kv.second;
   }
-  stat.add("input_problems", problems);
+  stat.add("input_problems", problems_total);
+  stat.add("dominant_problem", cause.cause.empty() ? std::string("none") : cause.text());
   outputs_.diagnose(stat, pipeline_ && pipeline_->usesPose());
 }
 

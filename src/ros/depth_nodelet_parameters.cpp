@@ -34,7 +34,7 @@ bool DepthNodelet::readParameters(FramePipelineConfig* c) {
   double pitch_deg = 90.0, roll_deg = 0.0, ceiling = 0.0;
   pnh.param("fixed_pitch_deg", pitch_deg, 90.0);
   pnh.param("fixed_roll_deg", roll_deg, 0.0);
-  pnh.param("fixed_height_m", c->pose.fixed.height, 1.5);
+  pnh.param("fixed_height_m", c->pose.fixed.height, kDefaultFixedHeightM);
   c->pose.fixed.pitch = pitch_deg * kDeg;
   c->pose.fixed.roll = roll_deg * kDeg;
   pnh.param("ceiling_height", ceiling, 0.0);

@@ -6,6 +6,8 @@
 #include <iomanip>
 #include <sstream>
 
+#include <tf2_ros/buffer.h>
+
 #include "pose_aware_depth/ros/conversions.h"
 
 namespace pose_aware_depth {
@@ -66,11 +68,30 @@ void DepthNodelet::connectCb() {
   NODELET_DEBUG_STREAM("output subscribed: subscribing " << image_topic_ << " (" << hints.getTransport() << ")");
 }
 
+void DepthNodelet::noteStamp(const ros::Time& stamp, ros::Time* newest, const std::string& topic) {
+  double back = 0.0;
+  {
+    std::lock_guard<std::mutex> lock(stats_mutex_);
+    if (!newest->isZero() && stamp + ros::Duration(kTimeJumpS) < *newest) back = (*newest - stamp).toSec();
+    *newest = back > 0.0 ? stamp : std::max(*newest, stamp);
+    if (back > 0.0) last_image_stamp_ = last_imu_stamp_ = stamp;  // both streams start over
+  }
+  if (back <= 0.0) return;
+  // Without this, tf2 rejects every transform of the new pass as too old (TF_OLD_DATA, once per
+  // message) until its cache has aged past the jump; the IMU filter would refuse the samples too.
+  if (tf_buffer_) tf_buffer_->clear();
+  pipeline_->resetImu();
+  warnInput("time_jump", topic, "stamps jumped back by " + fixed3(back) + " s (a looped bag or a restarted clock): "
+            "the tf buffer and the IMU filter were cleared",
+            "nothing to do when a bag loops; otherwise check the clock of the driver publishing " + topic);
+}
+
 void DepthNodelet::cameraCb(const sensor_msgs::ImageConstPtr& image, const sensor_msgs::CameraInfoConstPtr& info) {
   {
     std::lock_guard<std::mutex> lock(stats_mutex_);
     ++stats_.received;
   }
+  noteStamp(image->header.stamp, &last_image_stamp_, image_topic_);
   slot_.put(Frame{image, nullptr, info, ros::WallTime::now()});  // replaces (and counts) an unprocessed frame
 }
 
@@ -80,10 +101,12 @@ void DepthNodelet::compressedCb(const sensor_msgs::CompressedImageConstPtr& imag
     std::lock_guard<std::mutex> lock(stats_mutex_);
     ++stats_.received;
   }
+  noteStamp(image->header.stamp, &last_image_stamp_, compressed_topic_);
   slot_.put(Frame{nullptr, image, info, ros::WallTime::now()});
 }
 
 void DepthNodelet::imuCb(const sensor_msgs::ImuConstPtr& msg) {
+  noteStamp(msg->header.stamp, &last_imu_stamp_, imu_topic_);
   const ImuAddResult r = pipeline_->addImu(ros_conv::imuFromMsg(*msg), msg->header.frame_id);
   {
     std::lock_guard<std::mutex> lock(stats_mutex_);
@@ -134,6 +157,7 @@ void DepthNodelet::warnInput(const std::string& kind, const std::string& topic, 
   {
     std::lock_guard<std::mutex> lock(stats_mutex_);
     ++stats_.input_problems[kind];
+    stats_.last_problem[kind] = what;
   }
   const ros::WallTime now = ros::WallTime::now();
   std::lock_guard<std::mutex> lock(warn_mutex_);

@@ -337,6 +337,21 @@ std::string evalReportMarkdown(const EvalReport& r) {
   return o.str();
 }
 
+OutputRequest evalReportFolderOutput(const std::string& flag, const std::string& dir) {
+  OutputRequest r;
+  r.flag = flag;
+  r.path = dir;
+  r.folder = true;
+  r.kind = "a report folder";
+  r.ours = [](const std::string& d) -> std::string {
+    std::ifstream f(fs::path(d) / "metrics.json", std::ios::binary);
+    const std::string head((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+    if (head.find("\"pose_aware_depth.bag_eval/1\"") != std::string::npos) return "";
+    return describePath(d) + ", without an earlier report's metrics.json";
+  };
+  return r;
+}
+
 std::vector<std::string> writeEvalReport(const std::string& dir, const EvalReport& r) {
   std::error_code ec;
   fs::create_directories(dir, ec);

@@ -27,6 +27,7 @@
 #include "pose_aware_depth/core/synth/render.h"
 #include "pose_aware_depth/core/synth/scene.h"
 #include "pose_aware_depth/core/synth/trajectory.h"
+#include "pose_aware_depth/ros/bag_output.h"
 #include "pose_aware_depth/ros/compressed_image.h"
 #include "pose_aware_depth/ros/sensor_sequence.h"
 
@@ -161,16 +162,8 @@ SequenceBagSummary writeSequenceBag(const SequenceBagParams& params, const std::
   {
     const tf2_msgs::TFMessage st = seq.staticTransforms();
     const ros::Time t0 = st.transforms.front().header.stamp;
-    // A connection header given to Bag::write replaces the default one, so it must carry the type,
-    // md5sum and definition too (Python's rosbag refuses a bag without them).
-    auto header = boost::make_shared<ros::M_string>();
-    (*header)["topic"] = sb::kTfStaticTopic;
-    (*header)["type"] = ros::message_traits::datatype<tf2_msgs::TFMessage>();
-    (*header)["md5sum"] = ros::message_traits::md5sum<tf2_msgs::TFMessage>();
-    (*header)["message_definition"] = ros::message_traits::definition<tf2_msgs::TFMessage>();
-    (*header)["callerid"] = "/synth_bag";
-    (*header)["latching"] = "1";
-    bag.write(sb::kTfStaticTopic, t0, st, header);
+    // Latched, and marked as padepth's (bag_output.h: a later synth-bag may replace this file).
+    bag.write(sb::kTfStaticTopic, t0, st, padepthConnectionHeader<tf2_msgs::TFMessage>(sb::kTfStaticTopic, true));
   }
 
   SequenceBagSummary sum;

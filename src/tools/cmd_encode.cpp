@@ -112,17 +112,19 @@ int runEncode(const std::vector<std::string>& args) {
   const double roll_deg = rangeFlag(p, "roll-deg", -180.0, 180.0);
   const double height_m = p.num("cam-height-m");
 
-  const std::string out_path = p.str("out");
   try {
-    arrayFileFormat(out_path);
+    arrayFileFormat(p.str("out"));
   } catch (const InputError& e) {
     throw cli::UsageError(std::string("--out: ") + e.what());
   }
-  const std::string png_path = p.str("png");
+  const std::string out_path = checkOutputPath(arrayFileOutput("--out", p.str("out")));
+  std::string png_path;
   if (p.isSet("png")) {
+    png_path = p.str("png");
     std::string ext = png_path.size() >= 4 ? png_path.substr(png_path.size() - 4) : "";
     std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
     if (ext != ".png") throw cli::UsageError("--png must name a .png file, got '" + png_path + "'");
+    png_path = checkOutputPath(arrayFileOutput("--png", png_path));
   }
 
   const CppEncoder encoder(k, opt);

@@ -17,6 +17,9 @@ namespace pose_aware_depth {
 namespace {
 
 constexpr double kDeg = 180.0 / M_PI;
+/// How many times more floor inliers the upside-down reading must find before the image is called
+/// upside down (an upright view: the ceiling, if in view, is found as a weaker plane the other way).
+constexpr double kUpsideDownSupportFactor = 2.0;
 
 cv::Mat readDepthFile(const std::string& path, double scale) {
   std::string ext = path.size() >= 4 ? path.substr(path.size() - 4) : "";
@@ -75,15 +78,48 @@ int runFloor(const std::vector<std::string>& args) {
   if (!(k.fx > 0) || !(k.fy > 0)) throw cli::UsageError("--fx and --fy must be positive");
   k.cx = p.isSet("cx") ? p.num("cx") : (k.width - 1) / 2.0;
   k.cy = p.isSet("cy") ? p.num("cy") : (k.height - 1) / 2.0;
+  // A principal point more than an image side away from the image is not a camera's: mixed-up units
+  // or another image's intrinsics.
+  if (k.cx < -k.width || k.cx > 2.0 * k.width) {
+    throw cli::UsageError("--cx " + std::to_string(k.cx) + " lies far outside the " + std::to_string(k.width) +
+                          "-pixel-wide image (allowed -W .. 2W); give the principal point column in pixels of "
+                          "this depth image");
+  }
+  if (k.cy < -k.height || k.cy > 2.0 * k.height) {
+    throw cli::UsageError("--cy " + std::to_string(k.cy) + " lies far outside the " + std::to_string(k.height) +
+                          "-pixel-high image (allowed -H .. 2H); give the principal point row in pixels of "
+                          "this depth image");
+  }
   FloorEstimatorOptions o;
   o.seed = static_cast<std::uint64_t>(p.integer64("seed"));
   o.manual_fix = "this view shows no usable floor; use a frame where the floor is in view";
   FloorEstimate e;
+  std::string upright_error;
   try {
     e = estimateFloorSingleFrame(depth, k, o);
   } catch (const InputError& err) {
-    throw InputError(p.str("depth") + ": " + err.what());
+    upright_error = err.what();
   }
+  // The estimator trusts the image's up (-y) to within 75 deg. An upside-down image breaks that and
+  // would give a confident wrong pose (a ceiling taken for the floor): look with the image's down as
+  // the hint too, and refuse when that finds a floor with far more support.
+  FloorEstimatorOptions flipped = o;
+  flipped.up_hint = Eigen::Vector3d(0.0, 1.0, 0.0);
+  int flipped_inliers = 0;
+  try {
+    flipped_inliers = estimateFloorSingleFrame(depth, k, flipped).inliers;
+  } catch (const InputError&) {
+    flipped_inliers = 0;
+  }
+  const int upright_inliers = upright_error.empty() ? e.inliers : 0;
+  if (flipped_inliers > kUpsideDownSupportFactor * std::max(1, upright_inliers)) {
+    throw InputError(p.str("depth") + ": the image looks upside down (or shows far more ceiling than floor): taking "
+                     "its bottom edge as up finds a floor with " +
+                     std::to_string(flipped_inliers) + " inliers, its top edge " + std::to_string(upright_inliers) +
+                     " (the estimator needs the image's up within 75 deg of true up); rotate the image by 180 deg "
+                     "(and the principal point with it: cx' = W - 1 - cx, cy' = H - 1 - cy)");
+  }
+  if (!upright_error.empty()) throw InputError(p.str("depth") + ": " + upright_error);
   const CameraPose pose = poseFromFloor(e, Eigen::Isometry3d::Identity());
   const CameraPose sigma = poseSigmaFromFloor(e, Eigen::Isometry3d::Identity());
   std::cout << std::fixed << std::setprecision(2) << "pitch " << pose.pitch * kDeg << " +- " << sigma.pitch * kDeg

@@ -7,6 +7,7 @@
 #include "preset_flags.h"
 #include "pose_aware_depth/core/data/dataset_import.h"
 #include "pose_aware_depth/core/base/error.h"
+#include "pose_aware_depth/core/base/stop_signals.h"
 
 namespace pose_aware_depth {
 namespace {
@@ -37,7 +38,9 @@ int runImport(const std::vector<std::string>& args) {
   p.option("src", "DIR", "the dataset folder: 7scenes: frame-XXXXXX.{color.png|color.jpg,depth.png,pose.txt} or "
            "seq-NN/ sub-folders of them (one scene each); tum: rgb.txt, depth.txt, [groundtruth.txt, "
            "accelerometer.txt]", "", true);
-  p.option("out", "DIR", "the dataset folder to write (must not exist; written complete or not at all)", "", true);
+  p.option("out", "DIR", "the dataset folder to write (written complete or not at all)", "", true);
+  p.flag("overwrite", "replace an existing --out folder, only when it is a dataset folder padepth wrote (never the "
+         "source, nor a folder with other files)");
   p.option("every", "N", "keep the source frames whose index i (0-based, per sequence) has i % N == 0", "1");
   p.option("up", "X,Y,Z", "gravity's up in the world frame of the source's poses (with --floor-offset); "
            "default: estimated from the depth");
@@ -71,6 +74,7 @@ int runImport(const std::vector<std::string>& args) {
   }
   o.src = p.str("src");
   o.out = p.str("out");
+  o.overwrite = p.on("overwrite");
   o.every = p.integer("every");
   if (o.every < 1) throw cli::UsageError("--every must be >= 1");
   if (p.isSet("up") != p.isSet("floor-offset")) throw cli::UsageError("--up and --floor-offset go together");
@@ -103,10 +107,14 @@ int runImport(const std::vector<std::string>& args) {
   o.png_level = p.integer("png-level");
   if (o.png_level < 0 || o.png_level > 9) throw cli::UsageError("--png-level must be in 0..9");
 
+  catchStopSignals();  // Ctrl-C / SIGTERM: the staging folder is removed, exit 130 / 143
   const ImportReport r = importDataset(o);
   std::cout << "imported " << r.frames << " frames (" << r.scenes.size() << " scene(s), " << r.intrinsics.width << "x"
             << r.intrinsics.height << ", fx " << r.intrinsics.fx << " fy " << r.intrinsics.fy << " cx "
             << r.intrinsics.cx << " cy " << r.intrinsics.cy << ")\n";
+  for (const std::string& note : r.notes) std::cout << "note: " << note << "\n";
+  if (r.duplicate_stamps > 0)
+    std::cout << "skipped " << r.duplicate_stamps << " colour frames whose stamp repeats an earlier one\n";
   if (r.skipped_unmatched > 0)
     std::cout << "skipped " << r.skipped_unmatched << " colour frames without a depth / ground-truth match\n";
   for (const ImportedScene& s : r.scenes) {

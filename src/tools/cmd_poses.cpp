@@ -29,6 +29,7 @@ int runPoses(const std::vector<std::string>& args) {
       "  padepth poses --preset scannet --count 5000 --seed 2 --roll-sd-deg 8 --out pool.csv\n"
       "  padepth poses --scenes furniture --preset uniform --count 3000 --seed 4 --out furnished_pool.csv");
   if (!p.parse(args)) return 0;
+  const std::string out = checkOutputPath(posePoolCsvOutput("--out", p.str("out")));
   const PosePreset preset = cli::presetFromFlags(p);
   const int count = p.integer("count");
   if (count < 1) throw cli::UsageError("--count must be >= 1");
@@ -44,9 +45,9 @@ int runPoses(const std::vector<std::string>& args) {
       generatePosePoolIn(preset, count, seed, cli::sceneSourceFor(scenes, seed, scene_params, furnished), threads);
   PosePoolMeta meta = makePosePoolMeta(preset, seed, count, scene_params);
   cli::recordSceneSource(scenes, furniture.params, &meta);
-  writePosePoolCsv(p.str("out"), rows, meta);
+  writePosePoolCsv(out, rows, meta);
   std::cout << describePosePreset(preset) << "seed " << seed << "\n\n"
-            << cli::poseReport(rows) << "\nwrote " << p.str("out") << "\n";
+            << cli::poseReport(rows) << "\nwrote " << out << "\n";
   return 0;
 }
 

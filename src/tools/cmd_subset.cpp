@@ -28,6 +28,9 @@ int runSubset(const std::vector<std::string>& args) {
            "  padepth subset --pool pool.csv --kind uniform --count 2000 --seed 3 --split train "
            "--out train.csv");
   if (!p.parse(args)) return 0;
+  OutputRequest out_request = posePoolCsvOutput("--out", p.str("out"));
+  out_request.inputs = {{"--pool", p.str("pool")}};
+  const std::string out = checkOutputPath(out_request);
   SubsetKind kind;
   try {
     kind = parseSubsetKind(p.str("kind"));
@@ -62,10 +65,10 @@ int runSubset(const std::vector<std::string>& args) {
   meta.set("subset.seed", std::to_string(seed));
   meta.set("subset.split", split);
   meta.set("subset.split_seed", std::to_string(split_seed));
-  writePosePoolCsv(p.str("out"), subset, meta);
+  writePosePoolCsv(out, subset, meta);
   std::cout << subsetKindName(kind) << " subset of " << p.str("pool") << " (" << source.size()
             << " candidate rows, split " << split << "), seed " << seed << "\n\n"
-            << cli::poseReport(subset) << "\nwrote " << p.str("out") << "\n";
+            << cli::poseReport(subset) << "\nwrote " << out << "\n";
   return 0;
 }
 

@@ -16,6 +16,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "cli.h"
+#include "pose_aware_depth/core/data/array_io.h"
 #include "pose_aware_depth/core/data/dataset_io.h"
 #include "pose_aware_depth/core/base/error.h"
 #include "pose_aware_depth/core/synth/pose_pool_io.h"
@@ -136,7 +137,8 @@ int runSynth(const std::vector<std::string>& args) {
   p.option("preview", "FILE", "also write a contact sheet PNG: RGB, depth and CPP map side by side");
   p.option("preview-count", "N", "frames on the contact sheet (evenly spaced over the dataset)", "6");
   p.option("cpp-ceiling-m", "M", "ceiling height C of the CPP maps on the contact sheet", "3.0");
-  p.flag("overwrite", "write into a folder that already holds a dataset (files with the same names are replaced)");
+  p.flag("overwrite", "write into a dataset folder padepth wrote (files with the same names are replaced; never a "
+         "folder without the dataset's meta.json)");
   p.flag("quiet", "no progress bar");
   cli::addPresetFlags(p, false);
   cli::addSceneFlags(p);
@@ -185,6 +187,18 @@ int runSynth(const std::vector<std::string>& args) {
   const double cpp_ceiling = p.num("cpp-ceiling-m");
   if (!(cpp_ceiling > 0)) throw cli::UsageError("--cpp-ceiling-m must be > 0");
 
+  // The outputs after the flags, before any rendering: an existing --out only with --overwrite and only when it
+  // is a dataset folder padepth wrote (synth writes into it: files of other names stay).
+  OutputRequest out_request = datasetFolderOutput("--out", p.str("out"), /*replaced_whole=*/false);
+  out_request.overwrite_flag = true;
+  out_request.overwrite = p.on("overwrite");
+  if (p.isSet("poses")) out_request.inputs.emplace_back("--poses", p.str("poses"));
+  const std::string out = checkOutputPath(out_request);
+  if (p.isSet("preview")) {
+    OutputRequest preview = arrayFileOutput("--preview", p.str("preview"));
+    preview.inputs = out_request.inputs;
+    checkOutputPath(preview);
+  }
   // The rows to render and the rooms they live in.
   std::vector<PoseSample> rows;
   PosePoolMeta pool_meta;
@@ -233,8 +247,7 @@ int runSynth(const std::vector<std::string>& args) {
   }
   if (rows.empty()) throw InputError(p.str("poses") + ": the pose pool has no rows");
 
-  const std::string out = p.str("out");
-  createDatasetFolder(out, p.on("overwrite"));
+  createDatasetFolder(out, /*overwrite=*/true);
 
   // Render and write in parallel over frames; each frame depends only on its row (noise keyed by the
   // row id), so the files are the same for any thread count and order.

@@ -7,6 +7,7 @@
 
 #include "cli.h"
 #include "pose_aware_depth/core/base/error.h"
+#include "pose_aware_depth/core/base/stop_signals.h"
 
 namespace {
 void printVerbs(std::ostream& o) {
@@ -45,9 +46,16 @@ int main(int argc, char** argv) {
   } catch (const cli::UsageError& e) {
     std::cerr << "padepth " << verb << ": " << e.what() << "\n(see: padepth " << verb << " --help)\n";
     return 2;
+  } catch (const OutputRefusedError& e) {
+    // A usage problem: the user picks another output; nothing was written.
+    std::cerr << "padepth " << verb << ": " << e.what() << "\n";
+    return 2;
   } catch (const InputError& e) {
     std::cerr << "padepth " << verb << ": " << e.what() << "\n";
     return 1;
+  } catch (const StopRequested& e) {
+    std::cerr << "padepth " << verb << ": " << e.what() << "\n";
+    return 128 + e.signal();
   } catch (const std::exception& e) {
     std::cerr << "padepth " << verb << ": error: " << e.what() << "\n";
     return 1;

@@ -11,10 +11,13 @@
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
+#include <poll.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -23,6 +26,8 @@
 #include <regex>
 #include <set>
 #include <string>
+#include <thread>
+#include <utility>
 #include <vector>
 
 #include "../common/shell_command.h"
@@ -434,6 +439,143 @@ TEST_F(DistributedTrainTest, BadVariablesPortInUseAndCudaAreClearErrors) {
   EXPECT_THROW(DepthPredictor(gn_model_, std::nan(""), "cuda:0"), InputError);
   EXPECT_THROW(DepthPredictor(gn_model_, std::nan(""), "gpu"), InputError);
   EXPECT_FALSE(fs::exists(out));
+}
+
+/// A listening socket on 127.0.0.1 that is not padepth's: it accepts connections and, with
+/// `reset_after_s` > 0, resets each one after that long (an ssh tunnel, a web server going away).
+class ForeignServer {
+ public:
+  explicit ForeignServer(double reset_after_s) : reset_after_s_(reset_after_s) {
+    fd_ = socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in sa{};
+    sa.sin_family = AF_INET;
+    sa.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    socklen_t len = sizeof(sa);
+    bind(fd_, reinterpret_cast<sockaddr*>(&sa), sizeof(sa));
+    listen(fd_, 16);
+    getsockname(fd_, reinterpret_cast<sockaddr*>(&sa), &len);
+    port_ = ntohs(sa.sin_port);
+    thread_ = std::thread([this] {
+      std::vector<std::pair<int, std::chrono::steady_clock::time_point>> open;
+      while (!stop_) {
+        pollfd p{fd_, POLLIN, 0};
+        if (poll(&p, 1, 50) > 0) {
+          const int c = accept(fd_, nullptr, nullptr);
+          if (c >= 0) open.emplace_back(c, std::chrono::steady_clock::now());
+        }
+        for (auto it = open.begin(); it != open.end();) {
+          if (reset_after_s_ > 0 && std::chrono::steady_clock::now() - it->second >
+                                        std::chrono::duration<double>(reset_after_s_)) {
+            linger l{1, 0};  // close with RST: "Connection reset by peer" on the other side
+            setsockopt(it->first, SOL_SOCKET, SO_LINGER, &l, sizeof(l));
+            close(it->first);
+            it = open.erase(it);
+          } else {
+            ++it;
+          }
+        }
+      }
+      for (auto& c : open) close(c.first);
+    });
+  }
+  ~ForeignServer() {
+    stop_ = true;
+    thread_.join();
+    close(fd_);
+  }
+  int port() const { return port_; }
+
+ private:
+  double reset_after_s_;
+  int fd_ = -1, port_ = 0;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
+// Issue 32, item 3: with another program listening on --master-port, rank 0 failed at once but rank 1
+// stayed connected to the stranger until it went away, then died of an uncaught std::system_error.
+// Now the launcher refuses a taken port before starting any rank (exit 2, naming it); a rank started by
+// hand (torchrun-style) checks that it reached padepth's rank 0 and exits 1 naming the port, also when
+// the stranger resets the connection (never an abort).
+TEST_F(DistributedTrainTest, ForeignServerOnTheRendezvousPortIsNamedNeverAnAbort) {
+  const std::string out = root_ + "/foreign.pt";
+  {
+    ForeignServer quiet(0.0);
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto r = runCommand("timeout 120 " + trainCommand(out, "--epochs 1 --batch 4 --nproc 2 --master-port " +
+                                                                 std::to_string(quiet.port())),
+                              root_ + "/foreign_launch.log");
+    EXPECT_EQ(r.exit_code, 2) << r.output;
+    EXPECT_NE(r.output.find("another program already uses port " + std::to_string(quiet.port())), std::string::npos)
+        << r.output;
+    EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 30.0);
+    // Rank 1 by hand, rank 0 never started: the stranger never greets; bounded by --dist-timeout.
+    const auto h = runCommand("timeout 120 env " + rankEnv(1, quiet.port()) +
+                                  trainCommand(out, "--epochs 1 --batch 4 --dist-timeout 3"),
+                              root_ + "/foreign_rank1.log");
+    EXPECT_EQ(h.exit_code, 1) << h.output;
+    EXPECT_NE(h.output.find("rank 1: the server at 127.0.0.1:" + std::to_string(quiet.port()) +
+                            " did not answer as padepth's rank 0"), std::string::npos) << h.output;
+    EXPECT_NE(h.output.find("another program may be listening on port"), std::string::npos) << h.output;
+  }
+  {
+    ForeignServer resetting(1.0);
+    const auto h = runCommand("timeout 120 env " + rankEnv(1, resetting.port()) +
+                                  trainCommand(out, "--epochs 1 --batch 4 --dist-timeout 10"),
+                              root_ + "/foreign_reset.log");
+    EXPECT_EQ(h.exit_code, 1) << h.output;  // not 134 (abort) or 124 (hang)
+    EXPECT_NE(h.output.find("rank 1"), std::string::npos) << h.output;
+    EXPECT_NE(h.output.find(std::to_string(resetting.port())), std::string::npos) << h.output;
+    EXPECT_EQ(h.output.find("terminate called"), std::string::npos) << h.output;
+  }
+  EXPECT_FALSE(fs::exists(out));
+}
+
+// Issue 32, item 2: SIGKILL or SIGHUP to the `train --nproc` launcher left both ranks training as
+// orphans. Now each rank ends with its launcher however it ends (PR_SET_PDEATHSIG, and a check that the
+// parent is still the launcher): the ranks stop like a forwarded SIGTERM (a checkpoint, exit 143);
+// SIGHUP to the launcher is forwarded as SIGTERM (exit 129).
+TEST_F(DistributedTrainTest, RanksEndWhenTheLauncherIsKilledOrHungUp) {
+  for (const std::string sig : {"KILL", "HUP"}) {
+    const std::string out = root_ + "/orphan_" + sig + ".pt", log = root_ + "/orphan_" + sig + ".log";
+    const std::string script = root_ + "/orphan_" + sig + ".sh";
+    // The ranks' pids (the launcher's children) are taken once training runs, then the launcher is
+    // signalled; the script waits up to 90 s for the ranks to be gone and prints how many remain.
+    std::ofstream(script) << trainCommand(out, "--epochs 100000 --batch 4 --nproc 2 --val-every 1000") << " > "
+                          << log << " 2>&1 & pid=$!\n"
+                          << "for i in $(seq 1200); do [ -f " << out << ".ckpt ] && break; sleep 0.05; done\n"
+                          << "ranks=$(pgrep -P $pid)\n"
+                          << "echo ranks $ranks\n"
+                          << "kill -" << sig << " $pid\nwait $pid; echo launcher $?\n"
+                          << "for i in $(seq 900); do alive=0; for r in $ranks; do kill -0 $r 2>/dev/null && "
+                             "alive=$((alive+1)); done; [ $alive -eq 0 ] && break; sleep 0.1; done\n"
+                          << "echo alive $alive\nfor r in $ranks; do kill -KILL $r 2>/dev/null; done\n";
+    const auto r = runCommand("/bin/sh " + quote(script), root_ + "/orphan_" + sig + "_script.log");
+    const std::string text = readText(log);
+    std::smatch m;
+    ASSERT_TRUE(std::regex_search(r.output, m, std::regex("ranks ([0-9]+) ([0-9]+)"))) << r.output << text;
+    EXPECT_NE(r.output.find("alive 0"), std::string::npos) << r.output << "\n" << text;
+    if (sig == "HUP") {
+      EXPECT_NE(r.output.find("launcher 129"), std::string::npos) << r.output << "\n" << text;
+      EXPECT_NE(text.find("train: interrupted after"), std::string::npos) << text;
+    }
+    EXPECT_TRUE(fs::exists(out + ".ckpt"));
+  }
+}
+
+// Issue 32, item 17: `--nproc 64` on 2 cores started without a word. More ranks x threads than cores
+// is warned about, naming the --threads that fits (the ranks then stop here: no such data folder).
+TEST_F(DistributedTrainTest, MoreThreadsThanCoresIsWarnedAbout) {
+  const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+  std::string cmd = trainCommand(root_ + "/oversubscribed.pt",
+                                 "--epochs 1 --batch 4 --nproc " + std::to_string(cores + 1));
+  cmd.replace(cmd.find(quote(data_dir_)), quote(data_dir_).size(), quote(root_ + "/no_data_here"));
+  const auto r = runCommand("timeout 120 " + cmd, root_ + "/oversubscribed.log");
+  EXPECT_NE(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("warning: " + std::to_string(cores + 1) + " ranks x 1 LibTorch threads = " +
+                          std::to_string(cores + 1) + " threads on " + std::to_string(cores) + " core(s)"),
+            std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("at most --nproc " + std::to_string(cores)), std::string::npos) << r.output;
 }
 
 // BatchNorm under 2 ranks behaves like PyTorch's default DDP: each rank normalises with its own batch's

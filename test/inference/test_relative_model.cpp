@@ -7,8 +7,11 @@
 #include <cmath>
 #include <iostream>
 #include <random>
+#include <regex>
 #include <sstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -36,6 +39,7 @@ struct RelativeFixture {
   std::string standin_raw;   ///< the stand-in without a contract
   std::string standin;       ///< wrapped: relative_inverse_depth, ImageNet mean/std
   std::string bad_kind, bad_mean, bad_multiple, relative_cpp, negative, any_size, mean_std_probe;
+  std::string two_channel, channels_last;  ///< raw networks of a wrong output shape (no contract)
   std::string log;
 };
 
@@ -58,6 +62,8 @@ const RelativeFixture& fixture() {
     r.negative = d + "/negative.pt";
     r.any_size = d + "/any_size.pt";
     r.mean_std_probe = d + "/mean_std_probe.pt";
+    r.two_channel = d + "/two_channel.pt";
+    r.channels_last = d + "/channels_last.pt";
     std::ostringstream py;
     py.precision(17);
     py << "import json, torch\n"
@@ -112,7 +118,15 @@ const RelativeFixture& fixture() {
        << "save(Red(), " << quote(r.relative_cpp) << ", pose_encoding='cpp', input={'channels': 4})\n"
        << "save(Neg(), " << quote(r.negative) << ")\n"
        << "save(Red(), " << quote(r.any_size) << ", input={'size_multiple': 8})\n"
-       << "save(Red(), " << quote(r.mean_std_probe) << ", input={'mean': [0.5, 0.4, 0.3], 'std': [0.25, 0.2, 0.1]})\n";
+       << "save(Red(), " << quote(r.mean_std_probe) << ", input={'mean': [0.5, 0.4, 0.3], 'std': [0.25, 0.2, 0.1]})\n"
+       << "class TwoChannels(torch.nn.Module):\n"  // N x 2 x H x W
+       << "    def forward(self, x: torch.Tensor) -> torch.Tensor:\n"
+       << "        return x[:, 0:2]\n"
+       << "class ChannelsLast(torch.nn.Module):\n"  // N x H x W x 1
+       << "    def forward(self, x: torch.Tensor) -> torch.Tensor:\n"
+       << "        return x[:, 0:1].permute(0, 2, 3, 1)\n"
+       << "torch.jit.script(TwoChannels()).save(" << quote(r.two_channel) << ")\n"
+       << "torch.jit.script(ChannelsLast()).save(" << quote(r.channels_last) << ")\n";
     const std::string script = d + "/make_relative_models.py";
     eval_test::writeText(script, py.str());
     eval_test::CommandResult res = runCommand("/usr/bin/python3 " + quote(script));
@@ -201,6 +215,69 @@ TEST(ModelOutputKinds, WrapModelWritesTheContractAndRefusesBadFlags) {
                                                   " --output relative_depth --width 160 --height 120");
   EXPECT_NE(nts.exit_code, 0);
   EXPECT_NE(nts.output.find("is not a TorchScript file"), std::string::npos) << nts.output;
+}
+
+/// A `static constexpr <type> <name> = <value>;` of model_contract.h, or a `NAME = value` line of
+/// wrap_model.py, as a number ("1LL << 23" and "1 << 23" evaluated).
+double constantIn(const std::string& text, const std::string& name) {
+  const std::regex re(name + R"(\s*=\s*([0-9.e+-]+)(?:LL)?(?:\s*<<\s*([0-9]+))?)");
+  std::smatch m;
+  if (!std::regex_search(text, m, re)) return std::nan("");
+  const double v = std::stod(m[1].str());
+  return m[2].matched ? v * std::pow(2.0, std::stod(m[2].str())) : v;
+}
+
+// Issue 32, items 6 and 14: wrap_model.py crashed with a TypeError traceback on the wrong output shapes it
+// exists to refuse (N x 2 x H x W, N x H x W x 1); it accepted --width 5000, --max-depth-m 1e9 and
+// --mean 1e300 --std 1e-300, which padepth then refused at load; a missing output folder was a raw
+// traceback; `--std -0.2,...` was taken for a flag; wrapped_from recorded the absolute input path. Now
+// each is a one-line refusal (exit 1, no traceback), the bounds are the contract loader's (checked here
+// against model_contract.h), and the wrapped file is recorded by name and digest.
+TEST(ModelOutputKinds, WrapModelRefusesEveryBadShapeAndBoundWithAMessage) {
+  const RelativeFixture& f = fixture();
+  const std::string out = scratch("wrapped_probe.pt");
+  auto refusal = [&](const std::string& model, const std::string& args, const std::string& part) {
+    const eval_test::CommandResult r =
+        runCommand(kWrap + " --model " + quote(model) + " --out " + quote(out) + " " + args);
+    EXPECT_EQ(r.exit_code, 1) << args << "\n" << r.output;
+    EXPECT_NE(r.output.find(part), std::string::npos) << args << "\n" << r.output;
+    EXPECT_EQ(r.output.find("Traceback"), std::string::npos) << args << "\n" << r.output;
+  };
+  const std::string ok = "--output relative_depth --width 32 --height 24 ";
+  refusal(f.two_channel, ok, "has shape 1 x 2 x 24 x 32, not N x 1 x H x W or N x H x W depth (2 channels");
+  refusal(f.channels_last, ok, "has shape 1 x 24 x 32 x 1, not N x 1 x H x W or N x H x W depth (channels last");
+  refusal(f.standin_raw, "--output relative_depth --width 5000 --height 120", "must be in 1..4096 pixels");
+  refusal(f.standin_raw, ok + "--max-depth-m 1e9", "--max-depth-m <= 1000 m");
+  refusal(f.standin_raw, ok + "--mean 1e300,0,0 --std 1e-300,1,1", "--mean values must lie in [-10, 10]");
+  refusal(f.standin_raw, ok + "--mean 0.5,0.5,0.5 --std 1e-300,1,1", "--std values must lie in [0.0001, 10000]");
+  refusal(f.standin_raw, ok + "--mean 0.5,0.5,0.5 --std -0.2,0.2,0.2", "--std values must lie in");
+  {
+    const eval_test::CommandResult r = runCommand(kWrap + " --model " + quote(f.standin_raw) + " --out " +
+                                                  quote(scratch("no_such_folder") + "/w.pt") + " " + ok);
+    EXPECT_EQ(r.exit_code, 1) << r.output;
+    EXPECT_NE(r.output.find("does not exist; create it first"), std::string::npos) << r.output;
+    EXPECT_EQ(r.output.find("Traceback"), std::string::npos) << r.output;
+  }
+  refusal(f.standin_raw, ok.substr(0, ok.size() - 1) + " --out " + quote(f.standin_raw), "is the input --model");
+  // The same bounds as the contract loader.
+  const std::string header = eval_test::readText(kSource + "/include/pose_aware_depth/inference/model_contract.h");
+  const std::string script = eval_test::readText(kSource + "/scripts/wrap_model.py");
+  for (const auto& pair : std::vector<std::pair<std::string, std::string>>{{"kMaxInputSide", "MAX_INPUT_SIDE"},
+                                                                          {"kMaxInputPixels", "MAX_INPUT_PIXELS"},
+                                                                          {"kMaxLengthM", "MAX_LENGTH_M"},
+                                                                          {"kMaxAbsMean", "MAX_ABS_MEAN"},
+                                                                          {"kMinStd", "MIN_STD"},
+                                                                          {"kMaxStd", "MAX_STD"}}) {
+    const double c = constantIn(header, pair.first), py = constantIn(script, pair.second);
+    EXPECT_TRUE(std::isfinite(c)) << pair.first;
+    EXPECT_EQ(c, py) << pair.first << " / " << pair.second;
+  }
+  // wrapped_from: the file's name and digest, never its folder.
+  const nlohmann::json from = DepthPredictor(f.standin).contract().document["wrapped_from"];
+  EXPECT_EQ(from["name"], "standin_raw.pt") << from.dump();
+  EXPECT_EQ(from["digest"].get<std::string>().rfind("sha256:", 0), 0u) << from.dump();
+  EXPECT_EQ(from["digest"].get<std::string>().size(), 7u + 64u) << from.dump();
+  EXPECT_EQ(from.dump().find(eval_test::fs::path(f.standin_raw).parent_path().string()), std::string::npos);
 }
 
 // The generated uniform test set of the floor tests (36 frames, 160x120) and its frame list.
@@ -295,9 +372,38 @@ TEST(ModelOutputKinds, FloorAlignmentMakesTheStandInMetric) {
   EXPECT_NE(lsq["alignment"]["description"].get<std::string>().find("structure only"), std::string::npos);
   EXPECT_NE(eval_test::readText(scratch("lsq.json.md")).find("oracle alignment from the ground truth"),
             std::string::npos);
+  // Issue 32, item 13: every refused frame says why, and frames without ground truth are counted apart
+  // from failed fits (they were mixed, and refusals recorded only {"refused": true}).
+  for (const json* run : {&floor, &lsq}) {
+    std::int64_t failed = 0, without_gt = 0;
+    for (const json& fr : (*run)["frames"]) {
+      const json& al = fr["alignment"];
+      if (!al["refused"].get<bool>()) continue;
+      EXPECT_FALSE(al.value("reason", std::string()).empty()) << al.dump();
+      (al.value("no_ground_truth", false) ? without_gt : failed) += 1;
+    }
+    EXPECT_EQ(failed, (*run)["alignment"]["frames_refused"].get<std::int64_t>());
+    EXPECT_EQ(without_gt, (*run)["alignment"]["frames_without_ground_truth"].get<std::int64_t>());
+    std::int64_t by_reason = 0;
+    for (const auto& kv : (*run)["alignment"]["refusal_reasons"].items()) by_reason += kv.value().get<std::int64_t>();
+    EXPECT_EQ(by_reason, failed);
+  }
+  EXPECT_GT(floor["alignment"]["frames_refused"].get<std::int64_t>(), 0);  // the steep views (see above)
   // Its unaligned copy is the floor run's: the same frames and output without alignment.
   ASSERT_TRUE(lsq.contains("unaligned"));
   EXPECT_DOUBLE_EQ(lsq["unaligned"]["metrics"]["pooled"]["abs_rel"].get<double>(), un);
+  // Issue 32, item 17: a model whose output is never positive scored nothing yet eval exited 0 (with a
+  // warning). Now it exits 1 saying so; the JSON is still written, with coverage 0.
+  {
+    const std::string out = scratch("negative.json");
+    const eval_test::CommandResult e = runPadepth("eval --model " + quote(f.negative) + " --data " + quote(u.data) +
+                                                  " --list " + quote(u.list) + " --json " + quote(out) +
+                                                  " --threads 1 --quiet --align none");
+    EXPECT_EQ(e.exit_code, 1) << e.output;
+    EXPECT_NE(e.output.find("nothing was scored"), std::string::npos) << e.output;
+    EXPECT_NE(e.output.find("coverage 0"), std::string::npos) << e.output;
+    EXPECT_EQ(readJson(out)["metrics"]["coverage"].get<double>(), 0.0);
+  }
   // A bad --align value is a usage error.
   eval_test::CommandResult r = runPadepth("eval --model " + quote(f.standin) + " --data " + quote(u.data) + " --list " +
                                           quote(u.list) + " --json " + quote(scratch("x.json")) + " --align guess");

@@ -25,6 +25,8 @@
 #include <string>
 #include <vector>
 
+#include <opencv2/imgcodecs.hpp>
+
 #include "pose_aware_depth/core/data/dataset_io.h"
 #include "pose_aware_depth/core/base/error.h"
 #include "pose_aware_depth/core/augment/flip_augmentation.h"
@@ -758,6 +760,59 @@ TEST_F(TrainerTest, BadDataFolderNamesThePath) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find(frameFileStem(5) + ".png"), std::string::npos) << e.what();
   }
+}
+
+// Issue 32, item 4: `train` on a folder whose depth is all invalid (or in the wrong unit) ran with loss
+// NaN and failed only at validation. Now its frames are looked at before the first step: the folder is
+// refused at once, naming the list and the likely cause. And (item 1 for train) --out is never an input
+// of the run, nor a file that is not a model with a contract.
+TEST_F(TrainerTest, FramesAndOutputAreCheckedBeforeTheFirstStep) {
+  auto message = [](const std::string& dir) {
+    try {
+      openTrainingData(dir, "splits/train.txt", "splits/val.txt");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no error)");
+  };
+  const std::string nan_dir = root_ + "/nan_depth";
+  fs::copy(data_dir_, nan_dir, fs::copy_options::recursive);
+  const cv::Mat invalid(48, 64, CV_16UC1, cv::Scalar(0));  // 0 = invalid in the dataset format
+  for (int i = 0; i < kFrames; ++i) cv::imwrite(depthPath(nan_dir, i), invalid);
+  std::string m = message(nan_dir);
+  EXPECT_NE(m.find("no valid depth pixel in any of its"), std::string::npos) << m;
+  EXPECT_NE(m.find("not training on it"), std::string::npos) << m;
+  const std::string mm_dir = root_ + "/tiny_depth";
+  fs::copy(data_dir_, mm_dir, fs::copy_options::recursive);
+  const cv::Mat one_mm(48, 64, CV_16UC1, cv::Scalar(2));  // 2 mm: metres stored as millimetres
+  for (int i = 0; i < kFrames; ++i) cv::imwrite(depthPath(mm_dir, i), one_mm);
+  m = message(mm_dir);
+  EXPECT_NE(m.find("the typical depth is 0.002 m"), std::string::npos) << m;
+  EXPECT_EQ(message(data_dir_), "(no error)");
+
+  const std::string exe = PADEPTH_EXE;
+  const std::string log = root_ + "/checked.log";
+  const std::string base = exe + " train --train-list splits/train.txt --val-list splits/val.txt --mode cpp "
+                                 "--epochs 1 --batch 4 --threads 1 --quiet --init " + models_["cpp"];
+  int rc = std::system((base + " --data " + nan_dir + " --out " + root_ + "/nan.pt > " + log + " 2>&1").c_str());
+  EXPECT_TRUE(WIFEXITED(rc) && WEXITSTATUS(rc) == 1) << rc;
+  EXPECT_FALSE(fs::exists(root_ + "/nan.pt"));
+  // --out onto the --init model, and onto a file that is not a model.
+  rc = std::system((base + " --data " + data_dir_ + " --out " + models_["cpp"] + " > " + log + " 2>&1").c_str());
+  EXPECT_TRUE(WIFEXITED(rc) && WEXITSTATUS(rc) == 2) << rc;
+  std::stringstream text;
+  text << std::ifstream(log).rdbuf();
+  EXPECT_NE(text.str().find("is this run's input --init"), std::string::npos) << text.str();
+  const std::string notes = root_ + "/notes.pt";
+  std::ofstream(notes) << "my notes";
+  rc = std::system((base + " --data " + data_dir_ + " --out " + notes + " > " + log + " 2>&1").c_str());
+  EXPECT_TRUE(WIFEXITED(rc) && WEXITSTATUS(rc) == 2) << rc;
+  std::stringstream text2;
+  text2 << std::ifstream(log).rdbuf();
+  EXPECT_NE(text2.str().find("not a TorchScript model"), std::string::npos) << text2.str();
+  std::stringstream kept;
+  kept << std::ifstream(notes).rdbuf();
+  EXPECT_EQ(kept.str(), "my notes");
 }
 
 // padepth train-pose end to end through the CLI: --arch path (make_models.py), contract record with

@@ -16,6 +16,7 @@ Usage: make_test_models.py OUT_DIR   (run by CMake before the ROS tests; about 5
                     0.1, times 1 + 2 % noise per pixel and forward (floor alignment tests)
   floor_metric.pt   RGB + CPP (both ignored), 32x24, metric: the floor of pitch 70 deg, roll 0, height 1.2 m
                     (f 25) with a table top 0.5 m high and a wall at 6 m, 2 % noise (pose self-check tests)
+  nan_output.pt     tiny_cpp's contract, every output pixel NaN (a model that scores nothing)
   no_contract.pt    TorchScript without the contract extra file
   corrupt.pt        a text file named .pt
 """
@@ -109,6 +110,15 @@ def main():
     metric["architecture"] = {"name": "floor_metric"}
     torch.jit.script(FloorMetric(norm)).save(os.path.join(out, "floor_metric.pt"),
                                              _extra_files={mm.CONTRACT_FILE: json.dumps(metric)})
+
+    class NanOutput(torch.nn.Module):
+        def forward(self, x: torch.Tensor) -> torch.Tensor:
+            return torch.full_like(x[:, 0:1], float("nan"))
+
+    nan = dict(metric)
+    nan["architecture"] = {"name": "nan_output"}
+    torch.jit.script(NanOutput()).save(os.path.join(out, "nan_output.pt"),
+                                       _extra_files={mm.CONTRACT_FILE: json.dumps(nan)})
 
     class Plain(torch.nn.Module):
         def forward(self, x: torch.Tensor) -> torch.Tensor:

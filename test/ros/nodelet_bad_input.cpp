@@ -139,6 +139,28 @@ TEST_F(NodeletBadInput, EachBadInputIsWarnedCountedAndSurvived) {
   EXPECT_LT(d.level, 2) << d.message;  // not ERROR; WARN "no depth recently" is timing-dependent
 }
 
+// Issue 32, item 10: with every frame rejected the summary said "no depth published recently: ok".
+// Now it names the most frequent recent cause in words, with its counter and the last message.
+TEST_F(NodeletBadInput, EveryFrameRejectedIsNamedInTheSummary) {
+  const CameraIntrinsics& k = cam_.intrinsics();
+  ASSERT_TRUE(good());
+  // Bad frames at 20 Hz until a summary names them (the diagnostics come every 0.2 s here).
+  DiagStatus d;
+  bool named = false;
+  for (int i = 0; i < 200 && !named && ros::ok(); ++i) {
+    const ros::Time s = nextStamp();
+    pub_->publish(imageMsg(frame_.rgb, header(s), "16UC1"), infoMsg(k, header(s)));
+    ros::WallDuration(0.05).sleep();
+    d = diag_->get(kNode);
+    named = d.message.find("no depth published recently: input rejected (") != std::string::npos;
+  }
+  EXPECT_TRUE(named) << d.message;
+  EXPECT_EQ(d.level, 1) << d.message;  // WARN: the nodelet runs, its input is wrong
+  EXPECT_NE(d.message.find("since the last update: unsupported encoding '16UC1'"), std::string::npos) << d.message;
+  EXPECT_EQ(d.str("dominant_problem").rfind("input rejected (", 0), 0u) << d.str("dominant_problem");
+  ASSERT_TRUE(good());  // and it recovers with the next good frame
+}
+
 }  // namespace
 }  // namespace pose_aware_depth
 

@@ -55,6 +55,8 @@ TEST(NodeletBagLoop, KeepsPublishingAcrossLoopPoints) {
   ASSERT_EQ(made.exit_code, 0) << made.output;
 
   OutputCollector out(nh, "/camera");
+  DiagnosticsWatcher diag(nh);
+  RosoutWatcher rosout(nh);
   // Lazy subscriptions: the nodelet subscribes its inputs once an output is subscribed.
   ASSERT_TRUE(waitUntil([&] { return !topicSubscribers("/camera/color/image_raw").empty() &&
                                      !topicSubscribers("/imu/data_raw").empty(); }, 60.0))
@@ -90,6 +92,13 @@ TEST(NodeletBagLoop, KeepsPublishingAcrossLoopPoints) {
   for (int i = 1; i < kPassesWanted; ++i) {
     EXPECT_GE(n[i], kMinDepthsPerPass) << "pass " << i + 1 << " (after loop point " << i << "); all: " << counts;
   }
+  // Issue 32, item 11: each loop point is one time jump, said on /rosout at most once per jump (tf2's
+  // TF_OLD_DATA once per transform before; the tf buffer is now cleared at the jump) and counted.
+  const DiagStatus d = diag.next("camera/pose_aware_depth", 5.0);
+  EXPECT_GE(d.num("input_problem.time_jump"), kPassesWanted - 1) << d.message;
+  const int said = rosout.count({"stamps jumped back by", "the tf buffer and the IMU filter were cleared"});
+  EXPECT_GE(said, 1) << rosout.dump();
+  EXPECT_LE(said, static_cast<int>(n.size())) << rosout.dump();
   // The pose was the IMU's throughout.
   for (const auto& p : out.priors()) EXPECT_EQ(p.source, PosePrior::SOURCE_IMU);
   EXPECT_FALSE(out.priors().empty());

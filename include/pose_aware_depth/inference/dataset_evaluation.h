@@ -68,6 +68,10 @@ std::string evalAlignmentDescription(EvalAlignment a, DepthOutputKind kind);
 
 struct FrameAlignment {
   bool refused = false;        ///< no alignment: the frame's pixels are uncovered (NaN); never for kFloorScale
+  /// Oracle modes: the frame had no ground truth in range to fit on (refused, but not a failed fit:
+  /// such a frame is skipped by the metrics anyway and is counted apart).
+  bool no_ground_truth = false;
+  std::string reason;          ///< why it was refused, in words (every mode)
   DepthAlignment alignment;
   FloorAlignmentResult floor;  ///< the floor modes only
   FloorScaleDecision scale_guard;  ///< kFloorScale only

@@ -52,8 +52,9 @@ struct DistributedOptions {
 };
 
 /// One rank's membership in a c10d group. Construction connects to rank 0's TCPStore (rank 0 creates
-/// it); throws InputError when the port is in use on rank 0, or when rank 0 cannot be reached within
-/// the timeout. The process group itself is created by startGroup(), after the ranks have agreed on
+/// it and greets in it); throws InputError when the port is in use on rank 0, when rank 0 cannot be
+/// reached within the timeout, or when the server at the port does not greet as padepth's rank 0
+/// within min(timeout, 30 s) (another program on the port; the message names it). The process group itself is created by startGroup(), after the ranks have agreed on
 /// their setup (so a rank that failed early does not leave the others waiting in Gloo's rendezvous).
 class DistributedSession {
  public:

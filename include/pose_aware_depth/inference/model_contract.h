@@ -26,6 +26,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "pose_aware_depth/core/base/output_path.h"
 #include "pose_aware_depth/core/outputs/depth_output.h"
 #include "pose_aware_depth/core/outputs/depth_normalisation.h"
 #include "pose_aware_depth/core/geometry/model_input.h"
@@ -48,6 +49,13 @@ struct ModelContract {
   static constexpr long long kMaxInputPixels = 1LL << 23;
   static constexpr int kMaxInputChannels = 64;
   static constexpr double kMaxLengthM = 1000.0;
+  /// input.mean within +-kMaxAbsMean and input.std in [kMinStd, kMaxStd]: a mean or std of another
+  /// scale (x instead of x / 255) or a typo would turn every input pixel into a huge or non-finite value.
+  /// scripts/wrap_model.py refuses the same bounds before it writes a contract (test_relative_model.cpp
+  /// checks that the two agree).
+  static constexpr double kMaxAbsMean = 10.0;
+  static constexpr double kMinStd = 1e-4;
+  static constexpr double kMaxStd = 1e4;
 
   ModelKind kind = ModelKind::kDepth;
   std::string architecture;       ///< e.g. "unet", "compact", "posenet", or a user's name
@@ -98,5 +106,11 @@ struct ModelContract {
   bool usesRgb() const { return encodingUsesRgb(pose_encoding); }
   bool usesPose() const { return encodingUsesPose(pose_encoding); }
 };
+
+/// The recogniser of output_path.h for model files: "" when `path` is a TorchScript file that carries a
+/// contract (extra file kExtraFileName), so `padepth train --out` may replace it; else what is there.
+std::string foreignToModelFile(const std::string& path);
+/// The output request for a model file (--out of train and train-pose).
+OutputRequest modelFileOutput(const std::string& flag, const std::string& path);
 
 }  // namespace pose_aware_depth

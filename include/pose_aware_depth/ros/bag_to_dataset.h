@@ -33,8 +33,11 @@
 // wrong camera height shows up as a systematic disagreement (warning, naming the cause); frames where
 // no floor is in view are counted, never an error. The check labels nothing: the rows keep the prior.
 //
-// Nothing is written half: the folder is built under a temporary name beside `out_dir` and renamed
-// at the end; on any error the temporary folder is removed and `out_dir` is left as it was.
+// Nothing is written half: the folder is built in a staging folder beside `out_dir` and renamed at the
+// end (staging_folder.h); on any error, and when a stop signal arrives (stop_signals.h: checked between
+// messages), the staging folder is removed and `out_dir` is left as it was. `out_dir` is checked first
+// (output_path.h): never the bag itself or a folder holding it, and an existing folder is replaced
+// only with `overwrite` and only when it is a dataset folder padepth wrote.
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -52,6 +55,8 @@ struct BagToDatasetOptions {
   std::string bag_path;
   std::string out_dir;
   bool overwrite = false;            ///< replace an existing out_dir (only once the new one is complete)
+  /// Other inputs of the run besides the bag ((flag, path), e.g. --config): out_dir may not be one.
+  std::vector<std::pair<std::string, std::string>> inputs;
   BagEvalTopics topics;              ///< image, info, gt (= depth), imu, tf, tf_static
   PosePolicy pose;                   ///< pose_source imu / tf / fixed (predicted is refused)
   ImuGravityEstimatorParams imu;
@@ -81,12 +86,15 @@ struct BagToDatasetResult {
   /// FloorPoseCheckSummary::toJson of the floor check (null when off), as in meta.json.
   nlohmann::json floor_check;
   std::string floor_check_warning;   ///< empty: the prior agrees with the depth (or the check is off)
+  /// Not empty when too few checked frames showed a floor for a verdict (then no agreement is claimed).
+  std::string floor_check_not_judged;
 };
 
 /// Converts the bag. InputError (naming the bag, topic or flag and the fix) for a bag that cannot be
-/// opened, lacks the colour / camera_info / depth topics (or the IMU / tf the pose source needs), an
-/// existing out_dir without `overwrite`, bad options, or when no frame could be converted (the
-/// message lists why); problems of single frames are counted and reported.
+/// opened, lacks the colour / camera_info / depth topics (or the IMU / tf the pose source needs), bad
+/// options, or when no frame could be converted (the message lists why); OutputRefusedError for an
+/// out_dir that may not be written (see above); StopRequested after a stop signal. Problems of single
+/// frames are counted and reported.
 BagToDatasetResult bagToDataset(const BagToDatasetOptions& options);
 
 }  // namespace pose_aware_depth

@@ -71,6 +71,10 @@ class DepthNodelet : public nodelet::Nodelet {
   void cameraCb(const sensor_msgs::ImageConstPtr& image, const sensor_msgs::CameraInfoConstPtr& info);
   void compressedCb(const sensor_msgs::CompressedImageConstPtr& image,
                     const sensor_msgs::CameraInfoConstPtr& info);
+  /// Stamps that go back by more than this (s) on the image or IMU topic are a jump in time (a looped
+  /// bag, a restarted clock): the tf buffer and the IMU filter are cleared once, and said once.
+  static constexpr double kTimeJumpS = 1.0;
+  void noteStamp(const ros::Time& stamp, ros::Time* newest, const std::string& topic);
   void imuCb(const sensor_msgs::ImuConstPtr& msg);
   /// dynamic_reconfigure: hands the pose values to the pipeline (a rejected value is put back in
   /// `config`, so the server reports what is in use) and sets the rate limit.
@@ -140,6 +144,7 @@ class DepthNodelet : public nodelet::Nodelet {
     std::uint64_t imu_received = 0, imu_rejected = 0;
     std::uint64_t size_changes = 0;
     std::map<std::string, std::uint64_t> input_problems;  // kind -> count (every warned input problem)
+    std::map<std::string, std::string> last_problem;      // kind -> its last message (the summary names it)
     double predict_ms_sum = 0.0, overhead_ms_sum = 0.0, latency_ms_sum = 0.0;
     std::uint64_t timed = 0;
     double last_predict_ms = 0.0;
@@ -160,6 +165,10 @@ class DepthNodelet : public nodelet::Nodelet {
   ros::WallTime rate_time_;
   std::uint64_t rate_received_ = 0, rate_published_ = 0, rate_timed_ = 0;
   double rate_predict_sum_ = 0.0, rate_overhead_sum_ = 0.0, rate_latency_sum_ = 0.0;
+  std::map<std::string, std::uint64_t> rate_problems_;  // problem counts by kind at the last update
+  /// Newest IMU stamp: a jump back beyond kTimeJumpS (a bag loop) clears tf and the IMU state once.
+  ros::Time last_imu_stamp_;
+  ros::Time last_image_stamp_;
 
   std::mutex warn_mutex_;
   std::map<std::string, ros::WallTime> last_warn_;

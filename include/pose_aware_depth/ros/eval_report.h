@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
+#include "pose_aware_depth/core/base/output_path.h"
 #include "pose_aware_depth/core/geometry/camera_pose.h"
 #include "pose_aware_depth/core/evaluation/depth_metrics.h"
 #include "pose_aware_depth/ros/frame_pipeline.h"
@@ -105,6 +106,11 @@ std::string evalSummaryTable(const EvalReport& report);
 /// no frame was scored). Creates DIR. Throws InputError naming the path when a file cannot be written.
 /// Returns the paths written.
 std::vector<std::string> writeEvalReport(const std::string& dir, const EvalReport& report);
+
+/// The output request for a report folder (output_path.h): a folder that does not exist, is empty, or
+/// holds an earlier report (metrics.json of the bag-eval format); reports are written into it, so other
+/// files of an earlier report's folder (a --write-bag) stay.
+OutputRequest evalReportFolderOutput(const std::string& flag, const std::string& dir);
 
 /// One-word JSON-friendly name of a prior source ("imu", "tf", "fixed", "predicted", "none").
 const char* priorSourceName(PriorSource s);

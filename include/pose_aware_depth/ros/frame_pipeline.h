@@ -59,6 +59,10 @@ StalePolicy parseStalePolicy(const std::string& value, const std::string& param 
 /// "input" or "model".
 OutputResolution parseOutputResolution(const std::string& value, const std::string& param = "output_resolution");
 
+/// The fixed pose's height when none is configured (fixed_height_m): the nodelet's and the offline
+/// tools' one default, a camera at a person's eye height (the paper's restricted set: 1.45-1.55 m).
+constexpr double kDefaultFixedHeightM = 1.5;
+
 struct PosePolicy {
   PoseSourceKind source = PoseSourceKind::kImu;
   HeightSourceKind height_source = HeightSourceKind::kTf;
@@ -66,7 +70,9 @@ struct PosePolicy {
   std::string floor_frame = "base_footprint";   ///< z = 0 on the floor; h = camera origin's z in it
   double max_pose_age_s = 0.2;   ///< s; an older pose is stale
   StalePolicy on_stale = StalePolicy::kSkip;
-  CameraPose fixed;              ///< pose_source fixed, height_source fixed and on_stale_pose fixed
+  /// pose_source fixed, height_source fixed and on_stale_pose fixed: level (pitch 90 deg, roll 0) at
+  /// kDefaultFixedHeightM unless configured.
+  CameraPose fixed{1.5707963267948966, 0.0, kDefaultFixedHeightM};
   double tf_timeout_s = 0.05;    ///< s (wall) to wait for tf at the image stamp
   double imu_wait_s = 0.05;      ///< s (wall) to wait for IMU samples to reach the image stamp; 0 offline
   bool imu_use_orientation = true;  ///< false: ignore Imu.orientation, always run the filter

@@ -130,6 +130,26 @@ ArrayFileFormat arrayFileFormat(const std::string& path) {
                    "' (use .npy for NumPy or .tif / .tiff for 32-bit float TIFF)");
 }
 
+OutputRequest arrayFileOutput(const std::string& flag, const std::string& path) {
+  OutputRequest r;
+  r.flag = flag;
+  r.path = path;
+  const std::string e = lowerExtension(withoutTrailingSlash(path));
+  if (e == ".npy") {
+    r.kind = "a NumPy .npy file";
+    r.ours = fileWithSignature("\x93NUMPY", r.kind);
+  } else if (e == ".tif" || e == ".tiff") {
+    r.kind = "a TIFF file";
+    const OutputRecogniser little = fileWithSignature(std::string("II*\0", 4), r.kind);
+    const OutputRecogniser big = fileWithSignature(std::string("MM\0*", 4), r.kind);
+    r.ours = [little, big](const std::string& p) { return big(p).empty() ? std::string() : little(p); };
+  } else {
+    r.kind = "a PNG image";
+    r.ours = fileWithSignature("\x89PNG\r\n\x1a\n", r.kind);
+  }
+  return r;
+}
+
 void writeFloatPlanes(const std::string& path, const std::vector<cv::Mat>& planes) {
   if (arrayFileFormat(path) == ArrayFileFormat::kNpy) {
     writeNpy(path, planes);

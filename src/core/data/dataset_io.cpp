@@ -325,6 +325,39 @@ nlohmann::json readMetaJson(const std::string& path) {
   return j;
 }
 
+std::string foreignToDatasetFolder(const std::string& dir, bool other_files_allowed) {
+  const fs::path meta = fs::path(dir) / "meta.json";
+  std::error_code ec;
+  if (!fs::is_regular_file(meta, ec)) return describePath(dir) + ", without a dataset's meta.json";
+  nlohmann::json j;
+  try {
+    j = readMetaJson(meta.string());
+  } catch (const InputError&) {
+    return "a folder whose meta.json cannot be read as JSON";
+  }
+  if (!j.contains("format_version") || j["format_version"] != kDatasetFormatVersion) {
+    return "a folder whose meta.json is not of the dataset format (format_version " +
+           std::to_string(kDatasetFormatVersion) + ")";
+  }
+  const std::vector<std::string> extra =
+      unexpectedEntries(dir, {"rgb/", "depth/", "splits/", "frames.csv", "meta.json"});
+  if (extra.empty() || other_files_allowed) return "";
+  std::string names;
+  for (std::size_t i = 0; i < extra.size() && i < 4; ++i) names += (i ? ", " : "") + printable(extra[i]);
+  if (extra.size() > 4) names += " and " + std::to_string(extra.size() - 4) + " more";
+  return "a dataset folder that also holds other files (" + names + ")";
+}
+
+OutputRequest datasetFolderOutput(const std::string& flag, const std::string& dir, bool replaced_whole) {
+  OutputRequest r;
+  r.flag = flag;
+  r.path = dir;
+  r.folder = true;
+  r.kind = "a dataset folder";
+  r.ours = [replaced_whole](const std::string& d) { return foreignToDatasetFolder(d, !replaced_whole); };
+  return r;
+}
+
 namespace {
 
 cv::Mat readPng(const std::string& path) {

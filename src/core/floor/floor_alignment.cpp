@@ -189,6 +189,7 @@ FloorAlignmentResult alignToFloor(const cv::Mat& raw, const CameraIntrinsics& k,
 
   std::vector<Candidate> cand;
   cand.reserve(static_cast<std::size_t>(grid));
+  int rays = 0, unusable = 0;  // floor / ceiling rays in the depth range, and those without a usable output
   for (int v = 0; v < h_px; v += stride) {
     const float* r = raw.ptr<float>(v);
     const double ry = (v - k.cy) / k.fy;
@@ -206,9 +207,12 @@ FloorAlignmentResult alignToFloor(const cv::Mat& raw, const CameraIntrinsics& k,
         continue;
       }
       if (x < x_min || x > x_max) continue;
+      ++rays;
       const float value = r[u];
-      if (!std::isfinite(value)) continue;
-      if (!inverse && !(value > 0.0f)) continue;
+      if (!std::isfinite(value) || (!inverse && !(value > 0.0f))) {
+        ++unusable;
+        continue;
+      }
       float gy = kNaN, gp = kNaN;
       if (test.gradient) {
         const double du = (ysAt(u + gstep, v) - ysAt(u - gstep, v)) / (2.0 * gstep);
@@ -223,8 +227,16 @@ FloorAlignmentResult alignToFloor(const cv::Mat& raw, const CameraIntrinsics& k,
   }
   res.candidates = static_cast<int>(cand.size());
   if (res.candidates < res.min_support) {
-    refuse(&res, FloorRefusal::kNoFloorRays,
-           refusal(res.candidates, res.min_support, "any floor ray in the depth range (with a finite prediction)"));
+    // Most floor rays without a usable value: the model's output is broken, not the view.
+    if (rays >= res.min_support && 2 * unusable > rays) {
+      std::ostringstream o;
+      o << "the model's output is invalid: " << unusable << " of " << rays << " floor rays in the depth range are "
+        << (inverse ? "NaN or infinite" : "NaN, infinite or not positive") << " (the model, not the view)";
+      refuse(&res, FloorRefusal::kNoFloorRays, o.str());
+    } else {
+      refuse(&res, FloorRefusal::kNoFloorRays,
+             refusal(res.candidates, res.min_support, "any floor ray in the depth range (with a finite prediction)"));
+    }
     return res;
   }
 

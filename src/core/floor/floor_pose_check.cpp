@@ -115,6 +115,18 @@ std::string FloorPoseCheckSummary::warning(const FloorPoseCheckThresholds& t) co
   return w;
 }
 
+bool FloorPoseCheckSummary::judged(const FloorPoseCheckThresholds& t) const {
+  return static_cast<int>(pitch_.size()) >= t.min_frames;
+}
+
+std::string FloorPoseCheckSummary::notJudgedReason(const FloorPoseCheckThresholds& t) const {
+  if (judged(t)) return "";
+  return "not enough frames with a floor to judge (" + std::to_string(pitch_.size()) + " of " +
+         std::to_string(checked_) + " checked frames show one, at least " + std::to_string(t.min_frames) +
+         " needed): the prior is neither confirmed nor contradicted; check more frames (a lower "
+         "--floor-check-every) or a part of the recording where the floor is in view";
+}
+
 nlohmann::json FloorPoseCheckSummary::toJson(const FloorPoseCheckThresholds& t) const {
   const std::string w = warning(t);
   const double n = static_cast<double>(height_.size());
@@ -128,7 +140,8 @@ nlohmann::json FloorPoseCheckSummary::toJson(const FloorPoseCheckThresholds& t) 
           {"mean_prior_height_m", n > 0 ? nlohmann::json(prior_height_sum_ / n) : nlohmann::json()},
           {"mean_floor_height_m", n > 0 ? nlohmann::json(floor_height_sum_ / n) : nlohmann::json()},
           {"thresholds", {{"angle_deg", t.angle_rad / kDeg}, {"height_m", t.height_m}, {"min_frames", t.min_frames}}},
-          {"warning", w.empty() ? nlohmann::json() : nlohmann::json(w)}};
+          {"warning", w.empty() ? nlohmann::json() : nlohmann::json(w)},
+          {"verdict", !judged(t) ? "not enough frames with a floor" : w.empty() ? "agrees" : "disagrees"}};
 }
 
 }  // namespace pose_aware_depth

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 #include <limits>
 #include <vector>
 
@@ -77,32 +78,54 @@ double median(std::vector<double>& v) {
 }  // namespace
 
 bool oracleAlignment(const cv::Mat& raw, const cv::Mat& gt, DepthOutputKind kind, OracleAlignment method,
-                     double min_depth_m, double max_depth_m, DepthAlignment* alignment) {
+                     double min_depth_m, double max_depth_m, DepthAlignment* alignment, std::string* reason,
+                     bool* no_ground_truth) {
   if (raw.type() != CV_32FC1 || gt.type() != CV_32FC1 || raw.size() != gt.size()) {
     throw InputError("oracle alignment: prediction and ground truth must be 32-bit float maps of one size");
   }
+  std::string local;
+  std::string& why = reason ? *reason : local;
+  why.clear();
+  if (no_ground_truth) *no_ground_truth = false;
   const bool inverse = kind == DepthOutputKind::kRelativeInverseDepth;
   // x = what the model gives (depth, or raw disparity), y = the ground truth in the same space.
   std::vector<double> xs, ys;
   xs.reserve(static_cast<std::size_t>(raw.total()));
   ys.reserve(static_cast<std::size_t>(raw.total()));
+  std::size_t gt_pixels = 0;
   for (int v = 0; v < raw.rows; ++v) {
     const float* r = raw.ptr<float>(v);
     const float* g = gt.ptr<float>(v);
     for (int u = 0; u < raw.cols; ++u) {
-      if (!(std::isfinite(g[u]) && g[u] >= min_depth_m && g[u] <= max_depth_m) || !std::isfinite(r[u])) continue;
+      if (!(std::isfinite(g[u]) && g[u] >= min_depth_m && g[u] <= max_depth_m)) continue;
+      ++gt_pixels;
+      if (!std::isfinite(r[u])) continue;
       if (!inverse && !(r[u] > 0.0f)) continue;
       xs.push_back(r[u]);
       ys.push_back(inverse ? 1.0 / g[u] : g[u]);
     }
   }
-  if (xs.size() < 2) return false;
+  if (gt_pixels < 2) {
+    if (no_ground_truth) *no_ground_truth = true;
+    why = "fewer than 2 ground-truth pixels in the depth range: nothing to fit";
+    return false;
+  }
+  if (xs.size() < 2) {
+    why = "too few pixels with a usable prediction: " + std::to_string(xs.size()) + " of " +
+          std::to_string(gt_pixels) + " ground-truth pixels have a finite" + std::string(inverse ? "" : ", positive") +
+          " prediction";
+    return false;
+  }
+  const char* no_spread = "the prediction has no spread over the ground-truth pixels (one value everywhere)";
   DepthAlignment a;
   if (method == OracleAlignment::kMedian) {
     std::vector<double> xm = xs, ym = ys;
     const double mx = median(xm), my = median(ym);
     if (!inverse) {
-      if (!(mx > 0)) return false;
+      if (!(mx > 0)) {
+        why = "the median prediction is not positive";
+        return false;
+      }
       a.scale = my / mx;
     } else {
       double dx = 0, dy = 0;
@@ -110,7 +133,10 @@ bool oracleAlignment(const cv::Mat& raw, const cv::Mat& gt, DepthOutputKind kind
         dx += std::abs(xs[i] - mx);
         dy += std::abs(ys[i] - my);
       }
-      if (!(dx > 0)) return false;
+      if (!(dx > 0)) {
+        why = no_spread;
+        return false;
+      }
       a.scale = dy / dx;
       a.shift = my - a.scale * mx;
     }
@@ -120,7 +146,10 @@ bool oracleAlignment(const cv::Mat& raw, const cv::Mat& gt, DepthOutputKind kind
       sxy += xs[i] * ys[i];
       sxx += xs[i] * xs[i];
     }
-    if (!(sxx > 0)) return false;
+    if (!(sxx > 0)) {
+      why = no_spread;
+      return false;
+    }
     a.scale = sxy / sxx;
   } else {
     const double n = static_cast<double>(xs.size());
@@ -136,11 +165,25 @@ bool oracleAlignment(const cv::Mat& raw, const cv::Mat& gt, DepthOutputKind kind
       sxy += (xs[i] - mx) * (ys[i] - my);
       sxx += (xs[i] - mx) * (xs[i] - mx);
     }
-    if (!(sxx > 0)) return false;
+    if (!(sxx > 0)) {
+      why = no_spread;
+      return false;
+    }
     a.scale = sxy / sxx;
     a.shift = my - a.scale * mx;
   }
-  if (!(std::isfinite(a.scale) && a.scale > 0 && std::isfinite(a.shift))) return false;
+  if (!(std::isfinite(a.scale) && std::isfinite(a.shift))) {
+    why = "the fit is not finite";
+    return false;
+  }
+  if (!(a.scale > 0)) {
+    std::ostringstream m;
+    m << "the fitted scale is not positive: " << a.scale << "; the prediction falls where the ground truth "
+      << (inverse ? "disparity" : "depth") << " rises (an output of the other kind, "
+      << (inverse ? "depth given as inverse depth?" : "inverse depth given as depth?") << ")";
+    why = m.str();
+    return false;
+  }
   *alignment = a;
   return true;
 }

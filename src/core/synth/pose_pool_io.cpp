@@ -147,6 +147,20 @@ void PosePoolMeta::set(const std::string& key, const std::string& value) {
 
 const char* posePoolCsvHeader() { return kHeader; }
 
+OutputRequest posePoolCsvOutput(const std::string& flag, const std::string& path) {
+  return recognisedFileOutput(flag, path, "a pose CSV", [](const std::string& p) -> std::string {
+    std::ifstream f(p, std::ios::binary);
+    std::string line;
+    for (int i = 0; i < 1000 && std::getline(f, line); ++i) {
+      if (!line.empty() && line.back() == '\r') line.pop_back();
+      if (line.rfind("# ", 0) == 0) continue;
+      if (line == kHeader) return "";
+      break;
+    }
+    return describePath(p) + ", not a pose CSV (no '" + kHeader + "' header)";
+  });
+}
+
 void writePosePoolCsv(const std::string& path, const std::vector<PoseSample>& rows,
                       const PosePoolMeta& meta) {
   std::ostringstream o;

@@ -20,6 +20,8 @@
 #include "pose_aware_depth/core/evaluation/breakdown_plot.h"
 #include "pose_aware_depth/core/outputs/depth_normalisation.h"
 #include "pose_aware_depth/core/base/error.h"
+#include "pose_aware_depth/core/base/output_path.h"
+#include "pose_aware_depth/core/data/array_io.h"
 #include "pose_aware_depth/core/base/staged_file.h"
 #include "pose_aware_depth/inference/dataset_evaluation.h"
 
@@ -133,6 +135,10 @@ int runEval(const std::vector<std::string>& args) {
       "Blind models (pose encoding blind) are compared with the average-depth-map baseline: the per-pixel\n"
       "mean of the training frames' valid depth (--baseline-list, from --baseline-data or --data) at the model's\n"
       "input size, scored on the same test frames like a prediction.\n\n"
+      "Outputs (--json, --report, --plot) are never an input of the run and replace only a file of their own\n"
+      "kind (an eval JSON, an eval report, a PNG). Exit status: 0; 1 when nothing could be scored (no listed\n"
+      "frame has ground truth in range, or the model gave no finite positive depth: coverage 0), the files\n"
+      "are still written; 2 for bad flags or an output that may not be written.\n\n"
       "examples:\n"
       "  padepth eval --model models/default_cpp_pda.pt --data data/interiornet --list splits/test.txt \\\n"
       "    --json out/cpp_pda.json --report out/cpp_pda.md --plot out/cpp_pda_pitch.png\n"
@@ -229,6 +235,18 @@ int runEval(const std::vector<std::string>& args) {
   if (!plot_path.empty() && plot_ext != ".png") {
     throw cli::UsageError("--plot '" + plot_path + "' must end in .png");
   }
+  // No output may be an input of the run, nor replace a file that eval did not write.
+  std::vector<std::pair<std::string, std::string>> inputs = {
+      {"--model", run.model_path}, {"--data", run.data_dir}, {"--list", run.list}};
+  if (!run.pose_model_path.empty()) inputs.emplace_back("--pose-model", run.pose_model_path);
+  if (!run.baseline_list.empty()) inputs.emplace_back("--baseline-list", run.baseline_list);
+  auto checked = [&](OutputRequest r) {
+    r.inputs = inputs;
+    return checkOutputPath(r);
+  };
+  checked(fileOutput("--json", json_path, "{", "an eval JSON file"));
+  if (!report_path.empty()) checked(fileOutput("--report", report_path, "# padepth eval", "an eval report"));
+  if (!plot_path.empty()) checked(arrayFileOutput("--plot", plot_path));
 
   run.device = p.str("device");
   DatasetEvalOutput r;
@@ -272,6 +290,18 @@ int runEval(const std::vector<std::string>& args) {
   }
   std::printf("  wrote %s%s%s%s%s (%.1f s)\n", json_path.c_str(), report_path.empty() ? "" : ", ",
               report_path.c_str(), plot_path.empty() ? "" : ", ", plot_path.c_str(), r.wall_s);
+  // Results without a single scored pixel are no result: say why and exit 1 (the files say it too).
+  if (g.frames_used == 0) {
+    std::fprintf(stderr, "padepth eval: nothing was scored: none of the %zu listed frames has ground truth in the "
+                         "depth range (see the skipped frames above)\n", r.frames_listed);
+    return 1;
+  }
+  if (!(g.coverage > 0)) {
+    std::fprintf(stderr, "padepth eval: nothing was scored: the model gave no finite positive depth on any of the "
+                         "ground-truth pixels of %lld frames (coverage 0; an all-NaN or non-positive output, see the "
+                         "warnings above)\n", static_cast<long long>(g.frames_used));
+    return 1;
+  }
   return 0;
 }
 

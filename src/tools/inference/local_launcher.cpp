@@ -4,12 +4,15 @@
 #include <netinet/in.h>
 #include <signal.h>
 #include <spawn.h>
+#include <sys/prctl.h>
 #include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
+#include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <iostream>
@@ -48,6 +51,22 @@ int freePort() {
   return port;
 }
 
+/// Whether something listens on (or holds) 127.0.0.1:port: binding it fails. The ranks' rendezvous
+/// would otherwise connect to a stranger's server.
+bool portTaken(int port) {
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  if (fd < 0) return false;
+  const int one = 1;
+  setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof(one));  // TIME_WAIT leftovers are not "taken"
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  a.sin_port = htons(static_cast<std::uint16_t>(port));
+  const bool taken = bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof(a)) != 0 && errno == EADDRINUSE;
+  close(fd);
+  return taken;
+}
+
 std::string selfExe() {
   char buf[4096];
   const ssize_t n = readlink("/proc/self/exe", buf, sizeof(buf) - 1);
@@ -72,13 +91,43 @@ std::vector<std::string> withoutLauncherFlags(const std::vector<std::string>& ar
   return out;
 }
 
+void stopWithLauncher() {
+  const char* v = std::getenv(kLauncherPidVariable);
+  if (v == nullptr) return;
+  const long launcher = std::strtol(v, nullptr, 10);
+  // The kernel signals this rank when its parent ends, SIGKILL of the launcher included; SIGTERM
+  // stops the training like a forwarded one (the checkpoint of the last step is kept).
+  prctl(PR_SET_PDEATHSIG, SIGTERM);
+  // The launcher may have ended before prctl took effect: then this rank has another parent already.
+  if (launcher > 0 && getppid() != static_cast<pid_t>(launcher)) {
+    std::cerr << "padepth: the --nproc launcher (pid " << launcher << ") is gone; this rank stops\n";
+    std::_Exit(143);
+  }
+}
+
 int launchLocalRanks(const std::string& verb, const std::vector<std::string>& args, int nproc, int port,
-                     double grace_s) {
+                     int threads, double grace_s) {
   if (std::getenv("RANK") != nullptr || std::getenv("WORLD_SIZE") != nullptr) {
     throw cli::UsageError("--nproc starts its own ranks, but RANK / WORLD_SIZE are already set (a launcher "
                           "such as torchrun started this process): drop --nproc, or unset them");
   }
-  if (port == 0) port = freePort();
+  if (port == 0) {
+    port = freePort();
+  } else if (portTaken(port)) {
+    throw cli::UsageError("--master-port " + std::to_string(port) + ": another program already uses port " +
+                          std::to_string(port) + " on 127.0.0.1, so the ranks could not meet there; choose a free "
+                          "port, or --master-port 0 to let padepth pick one");
+  }
+  const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+  const long long per_rank = threads > 0 ? threads : cores;
+  if (nproc * per_rank > cores) {
+    std::cerr << "padepth " << verb << " --nproc: warning: " << nproc << " ranks x " << per_rank
+              << " LibTorch threads" << (threads > 0 ? "" : " (--threads 0: one per core)") << " = "
+              << nproc * per_rank << " threads on " << cores << " core(s): the ranks compete for the cores and "
+              << "every step gets slower; give --threads " << std::max<long long>(1, cores / nproc)
+              << (static_cast<unsigned>(nproc) > cores ? " and at most --nproc " + std::to_string(cores) : std::string())
+              << "\n";
+  }
   const std::string exe = selfExe();
   std::vector<std::string> argv_s = {exe, verb};
   for (const std::string& a : withoutLauncherFlags(args)) argv_s.push_back(a);
@@ -90,9 +139,11 @@ int launchLocalRanks(const std::string& verb, const std::vector<std::string>& ar
   struct sigaction sa {};
   sa.sa_handler = onLauncherSignal;
   sigemptyset(&sa.sa_mask);
-  struct sigaction old_int {}, old_term {};
+  // SIGHUP (the terminal or ssh session went away) stops the ranks like SIGTERM.
+  struct sigaction old_int {}, old_term {}, old_hup {};
   sigaction(SIGINT, &sa, &old_int);
   sigaction(SIGTERM, &sa, &old_term);
+  sigaction(SIGHUP, &sa, &old_hup);
   g_forward_signal = 0;
 
   std::vector<pid_t> pids;
@@ -106,6 +157,8 @@ int launchLocalRanks(const std::string& verb, const std::vector<std::string>& ar
     env_s.push_back("LOCAL_WORLD_SIZE=" + std::to_string(nproc));
     env_s.push_back("MASTER_ADDR=127.0.0.1");
     env_s.push_back("MASTER_PORT=" + std::to_string(port));
+    // The rank ends when this launcher does, however it ends (stopWithLauncher).
+    env_s.push_back(std::string(kLauncherPidVariable) + "=" + std::to_string(::getpid()));
     std::vector<char*> envp;
     for (std::string& e : env_s) envp.push_back(&e[0]);
     envp.push_back(nullptr);
@@ -126,6 +179,7 @@ int launchLocalRanks(const std::string& verb, const std::vector<std::string>& ar
   }
 
   int first_failure = 0;
+  int received = 0;  // the first stop signal this launcher got (and forwarded)
   int running = nproc;
   auto failed_at = std::chrono::steady_clock::time_point::max();
   bool terminated = false;
@@ -134,8 +188,9 @@ int launchLocalRanks(const std::string& verb, const std::vector<std::string>& ar
       const int s = g_forward_signal;
       g_forward_signal = 0;
       for (std::size_t r = 0; r < pids.size(); ++r) {
-        if (status[r] < 0) kill(pids[r], s);
+        if (status[r] < 0) kill(pids[r], s == SIGHUP ? SIGTERM : s);
       }
+      if (received == 0) received = s;
     }
     int st = 0;
     const pid_t pid = waitpid(-1, &st, WNOHANG);
@@ -165,6 +220,11 @@ int launchLocalRanks(const std::string& verb, const std::vector<std::string>& ar
   }
   sigaction(SIGINT, &old_int, nullptr);
   sigaction(SIGTERM, &old_term, nullptr);
+  sigaction(SIGHUP, &old_hup, nullptr);
+  // Ranks stopped by the forwarded signal exit 128 + it; the launcher then reports its own signal
+  // (SIGHUP: 129, forwarded as SIGTERM: 143). Any other failure wins.
+  const int forwarded = received == SIGHUP ? SIGTERM : received;
+  if (received != 0 && (first_failure == 0 || first_failure == 128 + forwarded)) return 128 + received;
   return first_failure;
 }
 

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
+#include <exception>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -13,6 +15,8 @@
 #include "cli.h"
 #include "local_launcher.h"
 #include "pose_aware_depth/core/base/error.h"
+#include "pose_aware_depth/core/base/output_path.h"
+#include "pose_aware_depth/inference/model_contract.h"
 #include "pose_aware_depth/inference/distributed.h"
 #include "pose_aware_depth/inference/trainer.h"
 
@@ -31,6 +35,32 @@ inline void onStopSignal(int signo) {
   interruptSignal().store(signo);
   // A second signal kills at once (the default action).
   std::signal(signo, SIG_DFL);
+}
+
+/// Who this process is, for onRankTerminate ("rank 1 (rendezvous at 127.0.0.1:29500)").
+inline std::string& rankTerminateContext() {
+  static std::string context;
+  return context;
+}
+
+/// std::terminate handler of a rank: names the rank and the exception that no code caught (on any
+/// thread), then exits 1 instead of aborting with a core dump.
+[[noreturn]] inline void onRankTerminate() {
+  std::string cause = "no exception (std::terminate was called)";
+  if (const std::exception_ptr e = std::current_exception()) {
+    try {
+      std::rethrow_exception(e);
+    } catch (const std::exception& x) {
+      cause = x.what();
+    } catch (...) {
+      cause = "an exception of unknown type";
+    }
+  }
+  std::fprintf(stderr, "padepth: %s stopped by an error that nothing handled: %s (a rendezvous peer that is not a "
+               "padepth rank, or one that went away, resets the connection: check MASTER_ADDR / MASTER_PORT)\n",
+               rankTerminateContext().c_str(), cause.c_str());
+  std::fflush(stderr);
+  std::_Exit(1);
 }
 
 inline void addCommonFlags(cli::ArgParser& p) {
@@ -185,12 +215,30 @@ inline int runTraining(const char* verb, TrainOptions o, const cli::ArgParser& p
   if (!(dist_timeout_s > 0)) throw cli::UsageError("--dist-timeout must be > 0 s");
   const int master_port = p.integer("master-port");
   if (master_port < 0 || master_port > 65535) throw cli::UsageError("--master-port must be in 0..65535");
-  if (nproc > 1) return launchLocalRanks(verb, args, nproc, master_port, dist_timeout_s + 30.0);
+  // The outputs before anything runs: the model (and its checkpoint beside it) replaces only a model
+  // file with a contract, never an input of the run.
+  {
+    OutputRequest out_request = modelFileOutput("--out", o.out);
+    out_request.inputs = {{"--data", p.str("data")}, {"--train-list", p.str("train-list")},
+                          {"--val-list", p.str("val-list")}};
+    if (!o.model.init_path.empty()) out_request.inputs.emplace_back("--init", o.model.init_path);
+    o.out = checkOutputPath(out_request);
+    out_request.flag = "--out (its checkpoint)";
+    out_request.path = o.out + ".ckpt";
+    checkOutputPath(out_request);
+  }
+  if (nproc > 1) return launchLocalRanks(verb, args, nproc, master_port, o.threads, dist_timeout_s + 30.0);
 
   // Data parallel when a launcher (torchrun, srun, --nproc) set the rendezvous variables.
+  stopWithLauncher();
   const DistributedEnv env = distributedEnvFromEnvironment();
   std::shared_ptr<DistributedSession> session;
   if (env.enabled()) {
+    // No exception may end a rank unexplained, also one thrown on a LibTorch thread (a rendezvous
+    // peer that resets its connection): the rank exits 1 naming itself and the cause.
+    rankTerminateContext() = "rank " + std::to_string(env.rank) + " (rendezvous at " + env.master_addr + ":" +
+                             std::to_string(env.master_port) + ")";
+    std::set_terminate(onRankTerminate);
     DistributedOptions d;
     d.timeout_s = dist_timeout_s;
     session = std::make_shared<DistributedSession>(env, d);

@@ -15,6 +15,8 @@
 #include "pose_aware_depth/core/base/error.h"
 #include "pose_aware_depth/inference/depth_predictor.h"
 #include "pose_aware_depth/ros/bag_eval.h"
+#include "pose_aware_depth/ros/bag_output.h"
+#include "pose_aware_depth/ros/eval_report.h"
 
 namespace pose_aware_depth {
 namespace {
@@ -96,7 +98,8 @@ int runBagEval(const std::vector<std::string>& raw_args) {
       "--align median|lsq are oracle alignments from the ground truth, per image: they report structure error\n"
       "only (never reachable on a robot); --align floor uses only the pose prior: a fair deployment figure.\n"
       "Exit status: 0 when at least one frame was scored (a damaged bag gives partial results, flagged in the\n"
-      "report), 1 when nothing could be evaluated (the report still lists why), 2 for bad flags.\n\n"
+      "report), 1 when nothing could be evaluated or a model scored no pixel (coverage 0; the report still\n"
+      "lists why), 2 for bad flags.\n\n"
       "examples:\n"
       "  padepth bag-eval --bag run.bag --model models/default_cpp_pda.pt --model models/default_vanilla.pt --report out/\n"
       "  padepth bag-eval --bag run.bag --model m.pt --pose-source tf --report out_tf --write-bag out_tf/pred.bag\n"
@@ -152,7 +155,7 @@ int runBagEval(const std::vector<std::string>& raw_args) {
   o.reindex_truncated = !p.on("no-reindex");
   const int threads = p.integer("threads");
   if (threads < 0) throw cli::UsageError("--threads must be >= 0 (0: one per core)");
-  const std::string report_dir = p.str("report");
+  std::string report_dir = p.str("report");
   const bool quiet = p.on("quiet");
   const bool tty = isatty(2) != 0;
   o.warn = [&](const std::string& w) {
@@ -170,6 +173,20 @@ int runBagEval(const std::vector<std::string>& raw_args) {
   };
   setTorchThreads(threads);
   {
+    // The outputs before the evaluation: none is an input of the run; the report folder is empty or
+    // an earlier report, --write-bag replaces only a bag padepth wrote.
+    std::vector<std::pair<std::string, std::string>> inputs = {{"--bag", o.bag_path}};
+    for (const std::string& m : o.model_paths) inputs.emplace_back("--model", m);
+    if (p.isSet("config")) inputs.emplace_back("--config", p.str("config"));
+    if (!c.pose_model_path.empty()) inputs.emplace_back("--pose-model", c.pose_model_path);
+    OutputRequest report = evalReportFolderOutput("--report", report_dir);
+    report.inputs = inputs;
+    report_dir = checkOutputPath(report);
+    if (!o.write_bag_path.empty()) {
+      OutputRequest bag = bagFileOutput("--write-bag", o.write_bag_path);
+      bag.inputs = inputs;
+      o.write_bag_path = checkOutputPath(bag);
+    }
     // The report folder first: a --write-bag inside it then works, and an unwritable folder fails
     // before the evaluation rather than after it.
     std::error_code ec;
@@ -219,7 +236,16 @@ int runBagEval(const std::vector<std::string>& raw_args) {
     }
     return 1;
   }
-  return 0;
+  // A model without a single scored pixel (all-NaN or non-positive output) has no result to compare.
+  int rc = 0;
+  for (const ModelScore* m : r.report.models) {
+    if (m->result().overall.coverage > 0) continue;
+    std::cerr << "padepth bag-eval: nothing was scored for model " << m->label() << " (" << m->path()
+              << "): it gave no finite positive depth on any ground-truth pixel of " << r.frames_scored
+              << " frames (coverage 0; an all-NaN or non-positive output)\n";
+    rc = 1;
+  }
+  return rc;
 }
 
 }  // namespace

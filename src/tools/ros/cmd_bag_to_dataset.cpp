@@ -8,6 +8,7 @@
 #include "bag_flags.h"
 #include "cli.h"
 #include "pose_aware_depth/core/base/error.h"
+#include "pose_aware_depth/core/base/stop_signals.h"
 #include "pose_aware_depth/ros/bag_to_dataset.h"
 
 namespace pose_aware_depth {
@@ -21,7 +22,8 @@ int runBagToDataset(const std::vector<std::string>& args) {
   p.option("bag", "BAG", "input bag (rosbag record, or `padepth synth-bag`)", "", true)
       .option("out", "DIR", "dataset folder to create (written under a temporary name, renamed when complete)", "",
               true)
-      .flag("overwrite", "replace an existing --out folder (only once the new one is complete)");
+      .flag("overwrite", "replace an existing --out folder, only when it is a dataset folder padepth wrote and "
+                         "only once the new one is complete (never the bag, nor a folder with other files)");
   bag_flags::addPoseFlags(p, /*with_pose_model=*/false);
   bag_flags::addTopicFlags(p, "depth registered to the colour image: sensor_msgs/Image 16UC1 mm or 32FC1 m, or "
                               "CompressedImage compressedDepth (16UC1 / 32FC1 png)");
@@ -49,7 +51,8 @@ int runBagToDataset(const std::vector<std::string>& args) {
       "of time (train, val, test) so neighbouring frames do not straddle train and test.\n"
       "Pose settings (gravity_frame, floor_frame, height_source, max_pose_age, fixed_*): --config, as the nodelet's.\n"
       "Exit status: 0 with at least one frame written, 1 when nothing could be converted (no folder is written),\n"
-      "2 for bad flags.\n\n"
+      "2 for bad flags or an --out that may not be written, 130 / 143 when stopped by SIGINT / SIGTERM (the\n"
+      "staging folder is removed; one left by a killed run goes at the next run into the same folder).\n\n"
       "examples:\n"
       "  padepth bag-to-dataset --bag robot.bag --out data/robot --every 3\n"
       "  padepth bag-to-dataset --bag robot.bag --out data/robot --image-topic /camera/color/image_raw/compressed \\\n"
@@ -65,6 +68,7 @@ int runBagToDataset(const std::vector<std::string>& args) {
   o.bag_path = p.str("bag");
   o.out_dir = p.str("out");
   o.overwrite = p.on("overwrite");
+  if (p.isSet("config")) o.inputs.emplace_back("--config", p.str("config"));
   o.topics = bag_flags::topics(p);
   o.pose = c.pose;
   o.imu = c.imu;
@@ -95,6 +99,7 @@ int runBagToDataset(const std::vector<std::string>& args) {
   o.warn = [&](const std::string& w) {
     if (!quiet) std::cerr << "padepth bag-to-dataset: warning: " << w << "\n";
   };
+  catchStopSignals();  // Ctrl-C / SIGTERM: the staging folder is removed, exit 130 / 143
   const BagToDatasetResult r = bagToDataset(o);
   const auto& n = r.counts;
   std::printf("%s: %lld colour images, %lld frames written to %s (pose source %s)%s\n", o.bag_path.c_str(),
@@ -127,7 +132,9 @@ int runBagToDataset(const std::vector<std::string>& args) {
                 static_cast<long long>(f["frames_checked"].get<std::int64_t>()),
                 static_cast<long long>(f["frames_without_floor"].get<std::int64_t>()), cell("pitch_deg", "deg", 2).c_str(),
                 cell("roll_deg", "deg", 2).c_str(), cell("height_m", "m", 3).c_str());
-    if (r.floor_check_warning.empty()) {
+    if (!r.floor_check_not_judged.empty()) {
+      std::printf("floor check: %s\n", r.floor_check_not_judged.c_str());
+    } else if (r.floor_check_warning.empty()) {
       std::printf("floor check: the pose prior agrees with the depth's floor\n");
     } else {
       // Also under --quiet: a wrong prior would label every frame wrong.

@@ -13,6 +13,8 @@
 #include "cli.h"
 #include "scene_flags.h"
 #include "pose_aware_depth/core/base/error.h"
+#include "pose_aware_depth/core/data/dataset_io.h"
+#include "pose_aware_depth/ros/bag_output.h"
 #include "pose_aware_depth/ros/sequence_bag.h"
 
 namespace pose_aware_depth {
@@ -53,7 +55,7 @@ int runSynthBag(const std::vector<std::string>& args) {
       .option("rate", "HZ", "colour / ground-truth frame rate", "15")
       .option("seed", "S", "seed of the room, the trajectory and the IMU noise", "0")
       .option("scene", "ID", "scene id within the seed (another room)", "0")
-      .option("out", "RUN.bag", "bag file to write (overwritten)", "", true)
+      .option("out", "RUN.bag", "bag file to write (replaces only a bag padepth wrote)", "", true)
       .option("width", "PX", "image width", "320")
       .option("height", "PX", "image height", "240")
       .option("fx", "PX", "focal length along u (default: 300 * width / 320)")
@@ -139,7 +141,12 @@ int runSynthBag(const std::vector<std::string>& args) {
   const bool tty = isatty(2) != 0;
   const auto t0 = std::chrono::steady_clock::now();
   int last_decile = -1;
-  const std::string out = p.str("out");
+  // The outputs first: --out replaces only a bag padepth wrote, --dataset only a dataset folder.
+  const std::string out = checkOutputPath(bagFileOutput("--out", p.str("out")));
+  if (!sp.dataset_dir.empty()) {
+    OutputRequest d = datasetFolderOutput("--dataset", sp.dataset_dir, /*replaced_whole=*/false);
+    sp.dataset_dir = checkOutputPath(d);
+  }
   const SequenceBagSummary s = writeSequenceBag(sp, out, [&](std::int64_t done, std::int64_t total) {
     if (!progress) return;
     const int decile = static_cast<int>(10 * done / std::max<std::int64_t>(1, total));

@@ -115,9 +115,10 @@ TEST(SynthCli, PosePoolRowsKeepTheirIds) {
   EXPECT_EQ(r.records()[2].id, 5);
   EXPECT_TRUE(fs::exists(dir + "/ds/rgb/000004.png"));
   EXPECT_EQ(r.meta()["preset"], "scannet");
-  // Writing again into the same folder needs --overwrite.
-  EXPECT_EQ(runPadepth("synth --poses " + dir + "/subset.csv --quiet --out " + dir + "/ds", &log), 1);
-  EXPECT_NE(log.find("already holds a dataset"), std::string::npos) << log;
+  // Writing again into the same folder needs --overwrite (exit 2: an output that may not be written).
+  EXPECT_EQ(runPadepth("synth --poses " + dir + "/subset.csv --quiet --out " + dir + "/ds", &log), 2);
+  EXPECT_NE(log.find("exists already (a dataset folder written by padepth)"), std::string::npos) << log;
+  EXPECT_NE(log.find("pass --overwrite"), std::string::npos) << log;
   fs::remove_all(dir);
 }
 

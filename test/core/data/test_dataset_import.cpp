@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -21,6 +22,8 @@
 #include "pose_aware_depth/core/data/dataset_import.h"
 #include "pose_aware_depth/core/data/dataset_io.h"
 #include "pose_aware_depth/core/base/error.h"
+#include "pose_aware_depth/core/base/output_path.h"
+#include "pose_aware_depth/core/base/stop_signals.h"
 #include "pose_aware_depth/core/synth/render.h"
 #include "pose_aware_depth/core/synth/scene.h"
 #include "../support/synthetic_floor.h"
@@ -193,6 +196,18 @@ Worst compare(const std::string& dir, const std::vector<TruthFrame>& truth, cons
       }
   }
   return w;
+}
+
+/// Options for a 7-Scenes folder ROOT/src into ROOT/out with the source world's true floor given by hand.
+pad::ImportOptions givenFloorOptions(const std::string& root) {
+  pad::ImportOptions o;
+  o.src = root + "/src";
+  o.out = root + "/out";
+  o.manual_floor = true;
+  const Eigen::Isometry3d Q = sourceWorld();
+  o.up = Q.linear() * Eigen::Vector3d::UnitZ();
+  o.floor_offset = o.up.dot(Q.translation());
+  return o;
 }
 
 std::string errorOf(const pad::ImportOptions& o) {
@@ -402,10 +417,7 @@ TEST(DatasetImport, TumDistortedCameraNeedsDistortionFlag) {
 TEST(DatasetImport, BadFoldersNameTheFile) {
   const std::vector<TruthFrame> truth = makeSequence(4, 3, 31);
   const std::string root = tempDir("bad");
-  pad::ImportOptions o;
-  o.src = root + "/src";
-  o.out = root + "/out";
-  o.manual_floor = true;
+  pad::ImportOptions o = givenFloorOptions(root);
   auto fresh = [&]() {
     fs::remove_all(o.src);
     writeSevenScenes(o.src, truth);
@@ -454,14 +466,171 @@ TEST(DatasetImport, BadFoldersNameTheFile) {
   { std::ofstream f(t.src + "/groundtruth.txt", std::ios::app); f << "1305031102.5 1 2 3 0 0 0\n"; }
   e = errorOf(t);
   EXPECT_NE(e.find("groundtruth.txt:"), std::string::npos) << e;
-  // The output exists already.
+  // The output exists already and is not a dataset padepth wrote (an empty folder counts as absent).
   fresh();
   fs::create_directories(o.out);
-  EXPECT_NE(errorOf(o).find("already exists"), std::string::npos);
+  std::ofstream(o.out + "/notes.txt") << "mine";
+  e = errorOf(o);
+  EXPECT_NE(e.find("which padepth did not write"), std::string::npos) << e;
+  EXPECT_TRUE(fs::exists(o.out + "/notes.txt"));
   fs::remove_all(o.out);
-  // No temporary folder is left behind by the failures.
+  // No staging folder is left behind by the failures.
   for (const auto& entry : fs::directory_iterator(root))
-    EXPECT_EQ(entry.path().filename().string().find(".out.importing"), std::string::npos) << entry.path();
+    EXPECT_EQ(entry.path().filename().string().find(".out.partial"), std::string::npos) << entry.path();
+  fs::remove_all(root);
+}
+
+// Issue 32, item 7: world-to-camera pose files were imported silently (rolls of -116 to +108 deg, the only
+// hint 83 floor inliers against 19,127), and --up 1,0,0 --floor-offset 0 wrote negative camera heights.
+// Now both are refused, naming the likely cause.
+TEST(DatasetImport, WorldToCameraPoseFilesAndCamerasBelowTheFloorAreRefused) {
+  const std::vector<TruthFrame> truth = makeSequence(6, 8, 51);
+  const std::string root = tempDir("w2c");
+  std::vector<TruthFrame> inverted = truth;
+  for (TruthFrame& f : inverted) f.T_src = f.T_src.inverse();
+  writeSevenScenes(root + "/src", inverted);
+  pad::ImportOptions o;
+  o.src = root + "/src";
+  o.out = root + "/out";
+  std::string e = errorOf(o);
+  EXPECT_NE(e.find("the pose files look like world-to-camera matrices"), std::string::npos) << e;
+  EXPECT_NE(e.find("invert the matrices"), std::string::npos) << e;
+  EXPECT_FALSE(fs::exists(o.out));
+  // The same frames with camera-to-world files import (the right reading wins by far).
+  fs::remove_all(root + "/src");
+  writeSevenScenes(root + "/src", truth);
+  const pad::ImportReport ok = pad::importDataset(o);
+  EXPECT_EQ(ok.frames, 8u);
+  std::printf("floor inliers of the right files: %d\n", ok.scenes[0].floor.inliers);
+  fs::remove_all(o.out);
+  // The floor given by hand with up pointing down: every camera below the floor.
+  pad::ImportOptions given = givenFloorOptions(root);
+  EXPECT_EQ(pad::importDataset(given).frames, 8u);
+  fs::remove_all(given.out);
+  given.up = -given.up;
+  given.floor_offset = -given.floor_offset;
+  e = errorOf(given);
+  EXPECT_NE(e.find("8 of 8 cameras lie below the floor"), std::string::npos) << e;
+  EXPECT_NE(e.find("try the opposite direction"), std::string::npos) << e;
+  EXPECT_FALSE(fs::exists(given.out));
+  fs::remove_all(root);
+}
+
+// Issue 32, item 15: fx 0 in camera-intrinsics.txt said "expected 9 numbers" (there were 9); a
+// self-symlinked depth file was a raw filesystem error; one empty seq-NN folder aborted the whole
+// import; duplicate stamps in rgb.txt were imported twice without a note.
+TEST(DatasetImport, IntrinsicsLinksEmptySequencesAndDuplicateStampsAreNamed) {
+  const std::vector<TruthFrame> truth = makeSequence(7, 3, 61);
+  const std::string root = tempDir("names");
+  pad::ImportOptions o = givenFloorOptions(root);
+  writeSevenScenes(o.src + "/seq-01", truth);
+  { std::ofstream f(o.src + "/seq-01/camera-intrinsics.txt"); f << "0 0 80\n0 146 60\n0 0 1\n"; }
+  std::string e = errorOf(o);
+  EXPECT_NE(e.find("the focal lengths must be positive pixels, got fx 0 and fy 146"), std::string::npos) << e;
+  EXPECT_EQ(e.find("(9 numbers)"), std::string::npos) << e;
+  writeSevenScenes(o.src + "/seq-01", truth);
+  const std::string depth = o.src + "/seq-01/frame-000001.depth.png";
+  fs::remove(depth);
+  fs::create_symlink("frame-000001.depth.png", depth);
+  e = errorOf(o);
+  EXPECT_NE(e.find(depth + ": a symbolic link that points to itself"), std::string::npos) << e;
+  fs::remove(depth);
+  writeSevenScenes(o.src + "/seq-01", truth);
+  fs::create_directories(o.src + "/seq-02");
+  const pad::ImportReport r = pad::importDataset(o);
+  EXPECT_EQ(r.scenes.size(), 1u);
+  EXPECT_EQ(r.frames, 3u);
+  ASSERT_EQ(r.notes.size(), 1u);
+  EXPECT_NE(r.notes[0].find("seq-02: no frame files, skipped"), std::string::npos) << r.notes[0];
+  EXPECT_EQ(pad::readMetaJson(o.out + "/meta.json")["notes"], nlohmann::json(r.notes));
+  // TUM: a stamp listed twice is one frame, with a note.
+  pad::ImportOptions t;
+  t.format = pad::ImportFormat::kTum;
+  t.src = root + "/tum";
+  t.out = root + "/tum_out";
+  t.tum_camera = "fr3";
+  writeTum(t.src, truth);
+  std::string first;
+  {
+    std::ifstream in(t.src + "/rgb.txt");
+    for (std::string line; std::getline(in, line);) {
+      if (!line.empty() && line[0] != '#') {
+        first = line;
+        break;
+      }
+    }
+  }
+  std::ofstream(t.src + "/rgb.txt", std::ios::app) << first << "\n";
+  const pad::ImportReport tr = pad::importDataset(t);
+  EXPECT_EQ(tr.frames, 3u);
+  EXPECT_EQ(tr.duplicate_stamps, 1u);
+  ASSERT_EQ(tr.notes.size(), 1u);
+  EXPECT_NE(tr.notes[0].find("repeats line"), std::string::npos) << tr.notes[0];
+  fs::remove_all(root);
+}
+
+// Issue 32, item 8: an interrupted import left its staging folder (.X.importing-N) behind. A stop signal
+// now ends it between frames (StopRequested, exit 130 / 143 in the verb) with nothing left; a staging
+// folder of a process that was killed outright is removed by the next import into the same folder.
+TEST(DatasetImport, StoppedImportLeavesNoStagingFolder) {
+  const std::vector<TruthFrame> truth = makeSequence(8, 3, 71);
+  const std::string root = tempDir("stopped");
+  writeSevenScenes(root + "/src", truth);
+  const pad::ImportOptions o = givenFloorOptions(root);
+  pad::catchStopSignals();
+  std::raise(SIGINT);  // recorded: the import stops at its first frame
+  int stopped_by = 0;
+  try {
+    pad::importDataset(o);
+  } catch (const pad::StopRequested& e) {
+    stopped_by = e.signal();
+  }
+  pad::releaseStopSignals();
+  EXPECT_EQ(stopped_by, SIGINT);
+  EXPECT_EQ(pad::unexpectedEntries(root, {"src/"}), std::vector<std::string>{});
+  // Left by a killed import (its pid has ended): removed by the next one.
+  const pid_t child = fork();
+  if (child == 0) _exit(0);
+  waitpid(child, nullptr, 0);
+  fs::create_directories(root + "/.out.partial-" + std::to_string(child) + "/rgb");
+  EXPECT_EQ(pad::importDataset(o).frames, 3u);
+  EXPECT_EQ(pad::unexpectedEntries(root, {"src/", "out/"}), std::vector<std::string>{});
+  // Killed between moving the old output aside and putting the new one in place: the next run puts the
+  // old one back first, so this run (without --overwrite) finds it and is refused; nothing is lost.
+  fs::rename(root + "/out", root + "/.out.old-" + std::to_string(child));
+  const std::string e = errorOf(o);
+  EXPECT_NE(e.find("exists already (a dataset folder written by padepth)"), std::string::npos) << e;
+  EXPECT_EQ(pad::unexpectedEntries(root, {"src/", "out/"}), std::vector<std::string>{});
+  EXPECT_EQ(pad::DatasetReader(root + "/out").size(), 3u);
+  fs::remove_all(root);
+}
+
+// Issue 32, item 4, for import as for bag-to-dataset: depth that cannot be right (no valid pixel; metres
+// stored where millimetres belong) was written as a dataset that trains to NaN. Now the import is refused
+// naming the source and the likely cause, and nothing is left at --out.
+TEST(DatasetImport, DepthThatCannotBeRightIsRefused) {
+  const std::vector<TruthFrame> truth = makeSequence(9, 3, 81);
+  const std::string root = tempDir("implausible");
+  writeSevenScenes(root + "/src", truth);
+  const pad::ImportOptions o = givenFloorOptions(root);
+  auto everyDepth = [&](const cv::Mat& d) {
+    for (std::size_t i = 0; i < truth.size(); ++i) {
+      char name[48];
+      std::snprintf(name, sizeof(name), "/src/frame-%06zu.depth.png", i);
+      ASSERT_TRUE(cv::imwrite(root + name, d));
+    }
+  };
+  everyDepth(cv::Mat(truth[0].depth.size(), CV_16UC1, cv::Scalar(65535)));  // 7-Scenes' "invalid" everywhere
+  std::string e = errorOf(o);
+  EXPECT_NE(e.find("the depth images of " + o.src + ": no valid depth pixel in any of its 3 frames"), std::string::npos)
+      << e;
+  EXPECT_NE(e.find("nothing was written"), std::string::npos) << e;
+  EXPECT_EQ(pad::unexpectedEntries(root, {"src/"}), std::vector<std::string>{});
+  everyDepth(cv::Mat(truth[0].depth.size(), CV_16UC1, cv::Scalar(2)));  // 2 "mm": 2 m stored as metres
+  e = errorOf(o);
+  EXPECT_NE(e.find("the typical depth is 0.002 m"), std::string::npos) << e;
+  EXPECT_NE(e.find("metres stored where millimetres are expected"), std::string::npos) << e;
+  EXPECT_EQ(pad::unexpectedEntries(root, {"src/"}), std::vector<std::string>{});
   fs::remove_all(root);
 }
 
@@ -517,3 +686,34 @@ TEST(DatasetImport, ImportAndFloorVerbs) {
   EXPECT_EQ(r.exit_code, 2) << r.output;
   fs::remove_all(root);
 }
+
+// Issue 32, item 16: `padepth floor` on an upside-down depth image returned a confident wrong pose (a
+// plane of the other side taken for the floor), and --cx 1e9 was accepted. Now the upside-down view is
+// refused naming the rotation, and a principal point far outside the image is a usage error.
+TEST(DatasetImport, FloorVerbRefusesUpsideDownViewsAndFarPrincipalPoints) {
+  const std::vector<TruthFrame> truth = makeSequence(9, 1, 81);
+  const std::string root = tempDir("floor_flip");
+  const std::string upright = root + "/upright.png", flipped = root + "/flipped.png";
+  cv::imwrite(upright, depthUnits(truth[0].depth, 1000.0, 0));
+  cv::Mat rotated;
+  cv::rotate(depthUnits(truth[0].depth, 1000.0, 0), rotated, cv::ROTATE_180);
+  cv::imwrite(flipped, rotated);
+  using pad::test_shell::quote;
+  const pad::CameraIntrinsics k = smallK();
+  std::ostringstream intr;
+  intr << " --fx " << k.fx << " --cx " << k.cx << " --cy " << k.cy;
+  const std::string exe = std::string(PADEPTH_EXE) + " floor --depth ";
+  pad::test_shell::CommandResult r = pad::test_shell::runCommand(exe + quote(upright) + intr.str(), root + "/log");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = pad::test_shell::runCommand(exe + quote(flipped) + intr.str(), root + "/log");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("the image looks upside down"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("rotate the image by 180 deg"), std::string::npos) << r.output;
+  r = pad::test_shell::runCommand(exe + quote(upright) + " --fx 146 --cx 1e9", root + "/log");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("--cx 1000000000"), std::string::npos) << r.output;
+  r = pad::test_shell::runCommand(exe + quote(upright) + " --fx 146 --cy -500", root + "/log");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  fs::remove_all(root);
+}
+

@@ -234,6 +234,51 @@ TEST(FloorAlignment, RefusesWithoutFloorSupport) {
   EXPECT_NE(r.reason.find("height"), std::string::npos);
 }
 
+// Issue 32, items 10 and 13: an all-NaN model output was blamed on the view ("the camera may face a
+// wall"), and oracle refusals gave no reason. Now an output without usable values is named as the
+// model's, and every oracle refusal says why (a frame without ground truth apart from a failed fit).
+TEST(FloorAlignment, RefusalsNameTheModelOrTheFitNotTheView) {
+  const pad::CameraIntrinsics k = pad::CameraIntrinsics::centred(160, 120, 130.0);
+  pad::CameraPose level;
+  level.height = 1.5;
+  const cv::Mat nan(120, 160, CV_32FC1, cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
+  for (pad::DepthOutputKind kind : {pad::DepthOutputKind::kRelativeDepth, pad::DepthOutputKind::kRelativeInverseDepth}) {
+    const pad::FloorAlignmentResult r = pad::alignToFloor(nan, k, level, kind);
+    EXPECT_FALSE(r.ok);
+    EXPECT_NE(r.reason.find("the model's output is invalid"), std::string::npos) << r.reason;
+    EXPECT_EQ(r.reason.find("face a wall"), std::string::npos) << r.reason;
+  }
+  const cv::Mat negative(120, 160, CV_32FC1, cv::Scalar(-1.0f));
+  EXPECT_NE(pad::alignToFloor(negative, k, level, pad::DepthOutputKind::kRelativeDepth).reason.find("not positive"),
+            std::string::npos);
+
+  cv::Mat gt(30, 40, CV_32FC1, cv::Scalar(3.0f));
+  for (int i = 0; i < gt.rows * gt.cols; ++i) gt.at<float>(i) = 1.5f + 0.005f * static_cast<float>(i);
+  pad::DepthAlignment a;
+  std::string why;
+  bool no_gt = true;
+  // Disparity that rises with depth: an output of the other kind.
+  cv::Mat rising = gt.clone();
+  EXPECT_FALSE(pad::oracleAlignment(rising, gt, pad::DepthOutputKind::kRelativeInverseDepth,
+                                    pad::OracleAlignment::kLeastSquares, 1, 10, &a, &why, &no_gt));
+  EXPECT_NE(why.find("the fitted scale is not positive"), std::string::npos) << why;
+  EXPECT_NE(why.find("depth given as inverse depth?"), std::string::npos) << why;
+  EXPECT_FALSE(no_gt);
+  EXPECT_FALSE(pad::oracleAlignment(cv::Mat(gt.size(), CV_32FC1, cv::Scalar(2.0f)), gt,
+                                    pad::DepthOutputKind::kRelativeInverseDepth, pad::OracleAlignment::kMedian, 1, 10,
+                                    &a, &why, &no_gt));
+  EXPECT_NE(why.find("no spread"), std::string::npos) << why;
+  EXPECT_FALSE(pad::oracleAlignment(nan(cv::Rect(0, 0, 40, 30)).clone(), gt, pad::DepthOutputKind::kRelativeDepth,
+                                    pad::OracleAlignment::kMedian, 1, 10, &a, &why, &no_gt));
+  EXPECT_NE(why.find("too few pixels with a usable prediction: 0 of 1200"), std::string::npos) << why;
+  EXPECT_FALSE(no_gt);
+  // No ground truth in range: nothing to fit, said as such.
+  EXPECT_FALSE(pad::oracleAlignment(gt, gt * 10.0, pad::DepthOutputKind::kRelativeDepth,
+                                    pad::OracleAlignment::kMedian, 1, 10, &a, &why, &no_gt));
+  EXPECT_TRUE(no_gt);
+  EXPECT_NE(why.find("fewer than 2 ground-truth pixels"), std::string::npos) << why;
+}
+
 // Bad predictions and priors are refusals with a reason and a counted kind, never exceptions: NaN or
 // infinite output, a constant output (every kind), a far-off prior, and the refusal names.
 TEST(FloorAlignment, BadPredictionsAndPriorsAreRefusals) {
@@ -255,7 +300,7 @@ TEST(FloorAlignment, BadPredictionsAndPriorsAreRefusals) {
       r = pad::alignToFloor(cv::Mat(f.depth.size(), CV_32FC1, cv::Scalar(bad)), f.k, f.pose, kind);
       EXPECT_FALSE(r.ok) << name;
       EXPECT_EQ(r.refusal, pad::FloorRefusal::kNoFloorRays) << name << ": " << r.reason;
-      EXPECT_NE(r.reason.find("finite prediction"), std::string::npos) << r.reason;
+      EXPECT_NE(r.reason.find("the model's output is invalid"), std::string::npos) << r.reason;  // not the view
     }
     // A constant output does not recede like the floor: the plane test leaves too little support.
     r = pad::alignToFloor(cv::Mat(f.depth.size(), CV_32FC1, cv::Scalar(0.7f)), f.k, f.pose, kind);

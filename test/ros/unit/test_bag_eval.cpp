@@ -472,6 +472,27 @@ TEST(BagEval, NoTruePoseMeansNothingEvaluated) {
   EXPECT_FALSE(fs::exists(dir + "/breakdown.png"));
 }
 
+// Issue 32, item 17, for bag-eval as for eval: a model whose output is never a finite positive depth
+// (here all NaN) scored no pixel, yet the run exited 0 with coverage 0. Now it exits 1 naming the
+// model, also beside a model that works; the report is still written, with coverage 0.
+TEST(BagEval, ModelThatScoresNoPixelIsAFailure) {
+  const bagtest::SharedBag& s = sharedBag();
+  const std::string nan_model = bagtest::testModel("nan_output.pt");
+  const std::string dir = bagtest::scratchDir() + "/nan_model";
+  CommandResult r = runCommand(bagEval(s.bag, "--model " + nan_model + " --pose-source tf --report " + dir));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("nothing was scored for model nan_output"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("coverage 0"), std::string::npos) << r.output;
+  json j = readJson(dir + "/metrics.json");
+  EXPECT_EQ(j["models"][0]["metrics"]["coverage"].get<double>(), 0.0) << j["models"][0]["metrics"].dump();
+  const std::string both = bagtest::scratchDir() + "/nan_and_tiny";
+  r = runCommand(bagEval(s.bag, "--model " + bagtest::testModel("tiny_cpp.pt") + " --model " + nan_model +
+                                    " --pose-source tf --report " + both));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("nothing was scored for model nan_output"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("nothing was scored for model tiny_cpp"), std::string::npos) << r.output;
+}
+
 TEST(BagEval, UnmatchedStampsAreReported) {
   const bagtest::SharedBag& s = sharedBag();
   const std::string shifted = bagtest::scratchDir() + "/shifted.bag";

@@ -2,6 +2,8 @@
 // frames, frame selection, and bad bags (no roscore).
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <limits>
 #include <set>
 
 #include <cv_bridge/cv_bridge.h>
@@ -254,13 +256,17 @@ struct CustomBag {
   int corrupt_frame = -1;  // compressed colour with garbage data
   bool with_depth = true;
   std::string tf_child = "cam";  // another name: tf never reaches the camera's frame
+  float depth_m = 2.5f;          // every depth pixel (32FC1): NaN for none valid, 2500 for millimetres as metres
+  int passes = 1;                // > 1: the same stamps again, recorded later (a looped `rosbag play`)
 };
 
 void writeCustomBag(const std::string& path, const CustomBag& c) {
   rosbag::Bag bag;
   bag.open(path, rosbag::bagmode::Write);
-  for (int k = 0; k < c.frames; ++k) {
+  for (int i = 0; i < c.frames * c.passes; ++i) {
+    const int k = i % c.frames;
     const ros::Time t(1.0 + 0.5 * k);
+    const ros::Time bag_time(1.0 + 0.5 * i);
     const int w = k >= c.small_from ? 32 : 64, h = k >= c.small_from ? 24 : 48;
     std_msgs::Header hd;
     hd.stamp = t;
@@ -271,15 +277,15 @@ void writeCustomBag(const std::string& path, const CustomBag& c) {
       T.translation() = Eigen::Vector3d(0.1 * k, 0, 1.2);
       tf2_msgs::TFMessage m;
       m.transforms.push_back(ros_conv::transformMsg(T, "odom", c.tf_child, t));
-      bag.write("/tf", t, m);  // before the image: a lookup at the image stamp finds it
+      bag.write("/tf", bag_time, m);  // before the image: a lookup at the image stamp finds it
     }
     cv::Mat rgb(h, w, CV_8UC3, cv::Scalar(20 * k, 100, 200));
     if (c.compressed) {
       sensor_msgs::CompressedImage m = *ros_conv::compressRgb(rgb, hd, ros_conv::ColourCodec::kPng);
       if (k == c.corrupt_frame) m.data.assign(50, 7);
-      bag.write("/camera/color/image_raw/compressed", t, m);
+      bag.write("/camera/color/image_raw/compressed", bag_time, m);
     } else {
-      bag.write("/camera/color/image_raw", t, *cv_bridge::CvImage(hd, "rgb8", rgb).toImageMsg());
+      bag.write("/camera/color/image_raw", bag_time, *cv_bridge::CvImage(hd, "rgb8", rgb).toImageMsg());
     }
     CameraIntrinsics K;
     K.width = w;
@@ -287,9 +293,9 @@ void writeCustomBag(const std::string& path, const CustomBag& c) {
     K.fx = K.fy = w;
     K.cx = (w - 1) / 2.0;
     K.cy = (h - 1) / 2.0;
-    bag.write("/camera/color/camera_info", t, *ros_conv::cameraInfoFor(K, hd));
+    bag.write("/camera/color/camera_info", bag_time, *ros_conv::cameraInfoFor(K, hd));
     if (c.with_depth) {
-      bag.write("/camera/depth_gt/image", t, *ros_conv::depthToMsg(cv::Mat(h, w, CV_32FC1, cv::Scalar(2.5f)), hd));
+      bag.write("/camera/depth_gt/image", bag_time, *ros_conv::depthToMsg(cv::Mat(h, w, CV_32FC1, cv::Scalar(c.depth_m)), hd));
     }
   }
   bag.close();
@@ -437,6 +443,238 @@ TEST(BagToDataset, OverwriteReplacesOnlyWhenTheNewFolderIsComplete) {
   o.every = 2;
   EXPECT_EQ(bagToDataset(o).frames_written, 3);
   EXPECT_EQ(DatasetReader(out).size(), 3u);
+}
+
+std::string bytesOf(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+}
+
+std::vector<std::string> entriesOf(const std::string& dir) {
+  std::vector<std::string> out;
+  for (const auto& e : fs::directory_iterator(dir)) out.push_back(e.path().filename().string());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+// Issue 32, item 1: `--bag victim.bag --out victim.bag --overwrite` exited 0 and the recording was gone;
+// --out onto a plain file or a folder holding other files was replaced the same way. Now each exits 2
+// naming what is there, and everything is left as it was. A dataset folder padepth wrote is still
+// replaced (with --overwrite).
+TEST(BagToDataset, OverwriteNeverReplacesTheBagAPlainFileOrAFolderWithOtherFiles) {
+  CustomBag c;
+  c.tf_frames = {0, 1, 2, 3, 4, 5};
+  const std::string dir = freshOut("b2d_victims");
+  fs::create_directories(dir + "/notes");
+  const std::string bag = dir + "/victim.bag", thesis = dir + "/thesis.txt";
+  writeCustomBag(bag, c);
+  std::ofstream(thesis) << "four years of work";
+  std::ofstream(dir + "/notes/thesis.txt") << "four years of work";
+  const std::string recording = bytesOf(bag);
+  const std::string cli = bagtest::padepth() + " bag-to-dataset --quiet --pose-source fixed --bag " + bag;
+  bagtest::CommandResult r = bagtest::runCommand(cli + " --out " + bag + " --overwrite");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("is this run's input --bag"), std::string::npos) << r.output;
+  r = bagtest::runCommand(cli + " --out " + dir + " --overwrite");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("holds this run's input --bag"), std::string::npos) << r.output;
+  r = bagtest::runCommand(cli + " --out " + thesis + " --overwrite");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("is a file of 18 bytes, not a dataset folder"), std::string::npos) << r.output;
+  r = bagtest::runCommand(cli + " --out " + dir + "/notes --overwrite");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("a folder holding thesis.txt"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("which padepth did not write"), std::string::npos) << r.output;
+  EXPECT_EQ(bytesOf(bag), recording);
+  EXPECT_EQ(bytesOf(thesis), "four years of work");
+  EXPECT_EQ(bytesOf(dir + "/notes/thesis.txt"), "four years of work");
+  EXPECT_EQ(entriesOf(dir), (std::vector<std::string>{"notes", "thesis.txt", "victim.bag"}));
+  // A dataset folder it wrote: replaced with --overwrite, refused without.
+  const std::string ds = freshOut("b2d_victims_ds");
+  r = bagtest::runCommand(cli + " --out " + ds);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = bagtest::runCommand(cli + " --out " + ds + " --every 2");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("pass --overwrite to replace it"), std::string::npos) << r.output;
+  r = bagtest::runCommand(cli + " --out " + ds + " --every 2 --overwrite");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(DatasetReader(ds).size(), 3u);
+}
+
+// Issue 32, item 9: `--out DIR/` failed with a misleading message and left an empty folder. The slash
+// names the same folder: the dataset is written there and nothing else is left beside it.
+TEST(BagToDataset, TrailingSlashOnOutNamesTheSameFolder) {
+  CustomBag c;
+  c.tf_frames = {0, 1, 2, 3, 4, 5};
+  const std::string bag = bagtest::scratchDir() + "/b2d_slash.bag";
+  writeCustomBag(bag, c);
+  const std::string parent = freshOut("b2d_slash_parent");
+  fs::create_directories(parent);
+  const std::string cli = bagtest::padepth() + " bag-to-dataset --quiet --pose-source fixed --bag " + bag;
+  bagtest::CommandResult r = bagtest::runCommand(cli + " --out " + parent + "/ds/");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(DatasetReader(parent + "/ds").size(), 6u);
+  EXPECT_EQ(entriesOf(parent), std::vector<std::string>{"ds"});
+  r = bagtest::runCommand(cli + " --out " + parent + "/ds/ --overwrite --every 3");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(DatasetReader(parent + "/ds").size(), 2u);
+  EXPECT_EQ(entriesOf(parent), std::vector<std::string>{"ds"});
+}
+
+// Issue 32, item 8: an interrupted bag-to-dataset left its staging folder (X.partial-PID) behind, one
+// more per run. SIGINT now stops it between messages with exit 130 and nothing left; a staging folder of
+// a run that was killed outright (SIGKILL: nothing can clean up) is removed by the next run.
+TEST(BagToDataset, InterruptedRunLeavesNoStagingFolder) {
+  SequenceBagParams p;
+  p.preset = "scannet";
+  p.seconds = 30.0;
+  p.rate_hz = 10.0;
+  p.seed = 3;
+  p.width = 96;
+  p.height = 72;
+  p.threads = 2;
+  const std::string bag = bagtest::scratchDir() + "/b2d_long.bag";
+  writeSequenceBag(p, bag);
+  const std::string parent = freshOut("b2d_interrupted");
+  fs::create_directories(parent);
+  const std::string out = parent + "/ds";
+  // Started in the background; SIGINT as soon as its staging folder exists (300 frames to write after).
+  const std::string script = parent + "/../b2d_interrupt.sh";
+  std::ofstream(script) << bagtest::padepth() << " bag-to-dataset --quiet --bag " << bag << " --out " << out
+                        << " > " << parent << "/../b2d_interrupt.log 2>&1 & pid=$!\n"
+                        << "for i in $(seq 2000); do ls -a " << parent << " | grep -q partial && break; sleep 0.005; "
+                        << "done\nkill -INT $pid\nwait $pid\nexit $?\n";
+  const int rc = std::system(("/bin/sh " + script).c_str());
+  const std::string log = bytesOf(parent + "/../b2d_interrupt.log");
+  ASSERT_TRUE(WIFEXITED(rc));
+  EXPECT_EQ(WEXITSTATUS(rc), 130) << log;
+  EXPECT_NE(log.find("stopped by SIGINT"), std::string::npos) << log;
+  EXPECT_EQ(entriesOf(parent), std::vector<std::string>{});
+  // The same run killed outright leaves its staging folder; the next run removes it.
+  std::ofstream(script) << bagtest::padepth() << " bag-to-dataset --quiet --bag " << bag << " --out " << out
+                        << " > /dev/null 2>&1 & pid=$!\n"
+                        << "for i in $(seq 2000); do ls -a " << parent << " | grep -q partial && break; sleep 0.005; "
+                        << "done\nkill -KILL $pid\nwait $pid\nexit 0\n";
+  ASSERT_EQ(std::system(("/bin/sh " + script).c_str()), 0);
+  ASSERT_EQ(entriesOf(parent).size(), 1u);
+  EXPECT_EQ(entriesOf(parent)[0].rfind(".ds.partial-", 0), 0u);
+  const bagtest::CommandResult again =
+      bagtest::runCommand(bagtest::padepth() + " bag-to-dataset --quiet --every 50 --bag " + bag + " --out " + out);
+  ASSERT_EQ(again.exit_code, 0) << again.output;
+  EXPECT_EQ(entriesOf(parent), std::vector<std::string>{"ds"});
+}
+
+// Issue 32, item 4: a bag whose depth is all NaN, or millimetres sent as 32FC1 metres, gave a dataset with
+// exit 0 and no warning (training on it ran with loss NaN). Now it is refused with exit 1, naming the
+// topic and the likely cause, and nothing is written.
+TEST(BagToDataset, DepthThatCannotBeRightIsRefused) {
+  CustomBag c;
+  c.tf_frames = {0, 1, 2, 3, 4, 5};
+  c.depth_m = std::numeric_limits<float>::quiet_NaN();
+  const std::string nan_bag = bagtest::scratchDir() + "/b2d_nan_depth.bag";
+  writeCustomBag(nan_bag, c);
+  const std::string out = freshOut("b2d_bad_depth");
+  std::string e = errorOf(customOptions(nan_bag, out));
+  EXPECT_NE(e.find("depth on /camera/depth_gt/image: no valid depth pixel in any of its 6 frames"), std::string::npos)
+      << e;
+  EXPECT_NE(e.find("nothing was written"), std::string::npos) << e;
+  EXPECT_FALSE(fs::exists(out));
+  c.depth_m = 2500.0f;  // 2.5 m in millimetres, in a 32FC1 (metres) image
+  const std::string mm_bag = bagtest::scratchDir() + "/b2d_mm_depth.bag";
+  writeCustomBag(mm_bag, c);
+  e = errorOf(customOptions(mm_bag, out));
+  EXPECT_NE(e.find("the typical depth is 2.5e+03 m"), std::string::npos) << e;
+  EXPECT_NE(e.find("millimetres sent as metres"), std::string::npos) << e;
+  EXPECT_FALSE(fs::exists(out));
+  const bagtest::CommandResult r = bagtest::runCommand(bagtest::padepth() + " bag-to-dataset --quiet --pose-source "
+                                                       "fixed --bag " + mm_bag + " --out " + out);
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("/camera/depth_gt/image"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out));
+}
+
+// Issue 32, item 4: `--floor-check` said "the pose prior agrees with the depth's floor" with no frame
+// showing a floor (or one, under its 5-frame minimum). Now it says there were not enough to judge.
+TEST(BagToDataset, FloorCheckWithoutEnoughFloorFramesClaimsNoAgreement) {
+  CustomBag c;  // depth 2.5 m everywhere: a wall, no floor in any frame
+  c.tf_frames = {0, 1, 2, 3, 4, 5};
+  const std::string bag = bagtest::scratchDir() + "/b2d_wall.bag";
+  writeCustomBag(bag, c);
+  BagToDatasetOptions o = customOptions(bag, freshOut("b2d_wall_out"));
+  o.floor_check_every = 1;
+  const BagToDatasetResult r = bagToDataset(o);
+  EXPECT_EQ(r.floor_check["frames_without_floor"].get<int>(), 6);
+  EXPECT_EQ(r.floor_check["verdict"], "not enough frames with a floor");
+  EXPECT_NE(r.floor_check_not_judged.find("not enough frames with a floor to judge (0 of 6"), std::string::npos)
+      << r.floor_check_not_judged;
+  const bagtest::CommandResult cli = bagtest::runCommand(bagtest::padepth() + " bag-to-dataset --quiet --pose-source "
+                                                         "fixed --floor-check --bag " + bag + " --out " +
+                                                         freshOut("b2d_wall_cli"));
+  ASSERT_EQ(cli.exit_code, 0) << cli.output;
+  EXPECT_EQ(cli.output.find("agrees"), std::string::npos) << cli.output;
+  EXPECT_NE(cli.output.find("floor check: not enough frames with a floor to judge"), std::string::npos) << cli.output;
+}
+
+// Issue 32, item 5: `--pose-source fixed` without --config wrote camera height 0 m on every row (the
+// nodelet's default is 1.5 m), and a bag without tf was told to use --height-source / --fixed-height,
+// which do not exist. Now the offline default is the nodelet's (one constant; config/default.yaml says
+// the same) and the advice names flags and parameters that exist (test_advice_names.cpp checks all).
+TEST(BagToDataset, FixedPoseSourceHasTheNodeletsDefaultHeight) {
+  EXPECT_EQ(PosePolicy().fixed.height, kDefaultFixedHeightM);
+  EXPECT_EQ(kDefaultFixedHeightM, 1.5);
+  const std::string yaml = bytesOf(std::string(PADEPTH_SOURCE_DIR) + "/config/default.yaml");
+  EXPECT_NE(yaml.find("fixed_height_m: 1.5 "), std::string::npos);
+  CustomBag c;
+  c.tf_frames = {};
+  const std::string bag = bagtest::scratchDir() + "/b2d_fixed.bag";
+  writeCustomBag(bag, c);
+  const std::string out = freshOut("b2d_fixed_out");
+  const bagtest::CommandResult r =
+      bagtest::runCommand(bagtest::padepth() + " bag-to-dataset --quiet --pose-source fixed --bag " + bag + " --out " + out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const DatasetReader d(out);
+  ASSERT_EQ(d.size(), 6u);
+  for (const FrameRecord& rec : d.records()) {
+    EXPECT_EQ(rec.pose.height, 1.5);
+    EXPECT_NEAR(rec.pose.pitch, M_PI / 2, 1e-12);
+  }
+  const bagtest::CommandResult no_tf =
+      bagtest::runCommand(bagtest::padepth() + " bag-to-dataset --quiet --pose-source tf --bag " + bag + " --out " + out + "2");
+  EXPECT_EQ(no_tf.exit_code, 1) << no_tf.output;
+  EXPECT_NE(no_tf.output.find("has no tf"), std::string::npos) << no_tf.output;
+  EXPECT_NE(no_tf.output.find("--pose-source fixed"), std::string::npos) << no_tf.output;
+  EXPECT_EQ(no_tf.output.find("--height-source"), std::string::npos) << no_tf.output;
+  EXPECT_EQ(no_tf.output.find("--fixed-height"), std::string::npos) << no_tf.output;
+}
+
+// Issue 32, item 12: a looped bag (the same stamps again, recorded later) printed 242 TF_REPEATED_DATA
+// lines even with --quiet, blamed "NaN, unnormalised quaternion or empty frame ids", and its second pass
+// counted as "no camera_info". Now the jump back starts a new pass (tf and IMU state cleared, its own
+// clock): every frame of both passes is converted, one warning names the jump, tf2 prints nothing.
+TEST(BagToDataset, LoopedBagIsConvertedPassByPassWithOneReport) {
+  CustomBag c;
+  c.frames = 12;  // 5.5 s of stamps: the loop jumps back by more than the 3 s a late message may lag
+  c.tf_frames = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11};
+  c.passes = 2;
+  const std::string bag = bagtest::scratchDir() + "/b2d_looped.bag";
+  writeCustomBag(bag, c);
+  BagToDatasetOptions o = customOptions(bag, freshOut("b2d_looped_out"));
+  o.reorder_window_s = 0.5;
+  const BagToDatasetResult r = bagToDataset(o);
+  EXPECT_EQ(r.frames_written, 24) << r.counts.dump();
+  EXPECT_EQ(r.counts["time_jumps"], 1);
+  EXPECT_EQ(r.counts["skipped_no_camera_info"], 0);
+  EXPECT_EQ(r.counts["tf_rejected"], 0);
+  int jump_lines = 0;
+  for (const std::string& w : r.warnings) jump_lines += w.find("jump back by 5.5 s") != std::string::npos;
+  EXPECT_EQ(jump_lines, 1);
+  std::ofstream(bagtest::scratchDir() + "/b2d_odom.yaml") << "gravity_frame: odom\nfloor_frame: odom\n";
+  const bagtest::CommandResult cli = bagtest::runCommand(bagtest::padepth() + " bag-to-dataset --quiet --pose-source tf "
+                                                         "--config " + bagtest::scratchDir() + "/b2d_odom.yaml --bag " +
+                                                         bag + " --out " + freshOut("b2d_looped_cli"));
+  EXPECT_EQ(cli.exit_code, 0) << cli.output;
+  EXPECT_EQ(cli.output.find("TF_REPEATED_DATA"), std::string::npos) << cli.output;
+  EXPECT_EQ(cli.output.find("warning"), std::string::npos) << cli.output;
 }
 
 // The floor check compares the prior with the floor each frame's depth shows: the nodelet's IMU prior

@@ -16,6 +16,8 @@
 
 #include <opencv2/core.hpp>
 
+#include "pose_aware_depth/core/base/output_path.h"
+
 namespace pose_aware_depth {
 
 enum class ArrayFileFormat { kNpy, kTiff };
@@ -43,5 +45,10 @@ std::vector<cv::Mat> readFloatTiff(const std::string& path);
 /// finite (InputError otherwise). The path must end in .png (InputError otherwise, or when it cannot be
 /// written).
 void writeColourPng(const std::string& path, const std::vector<cv::Mat>& planes, double lo, double hi);
+
+/// The output request (output_path.h) for a file of these formats or a PNG figure, by the extension
+/// (.npy, .tif / .tiff, anything else as .png): an existing file is replaced only when it starts with
+/// that format's signature (so a figure replaces a figure, never a document).
+OutputRequest arrayFileOutput(const std::string& flag, const std::string& path);
 
 }  // namespace pose_aware_depth

@@ -33,7 +33,10 @@
 // Splits: by scene (splitScenes) when there are several; a single scene is split into contiguous
 // blocks of time: train = the first frames, then validation, then test (the last 15 %), so
 // neighbouring frames never straddle train and test.
-// Output: written to a temporary folder beside `out` and renamed at the end: complete or absent.
+// Output: checked first (output_path.h: never the source or a folder holding it; an existing folder
+// only with `overwrite` and only a dataset folder padepth wrote), written to a staging folder beside
+// `out` and renamed at the end (staging_folder.h): complete or absent, also when stopped by SIGINT /
+// SIGTERM (checked between frames).
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -53,6 +56,7 @@ struct ImportOptions {
   ImportFormat format = ImportFormat::kSevenScenes;
   std::string src;
   std::string out;
+  bool overwrite = false;  ///< replace an existing `out`, only when it is a dataset folder padepth wrote
   int every = 1;  ///< >= 1
   /// The floor by hand (world frame of the source's poses): up (any length) and D with up . p = D.
   bool manual_floor = false;
@@ -90,6 +94,9 @@ struct ImportReport {
   std::size_t train_frames = 0, val_frames = 0, test_frames = 0;
   std::string split_kind;   ///< "by scene" or "by contiguous time blocks"
   CameraIntrinsics intrinsics;  ///< of the first frame
+  std::size_t duplicate_stamps = 0;  ///< TUM: colour frames whose stamp repeats an earlier one (skipped)
+  /// What was skipped or assumed on the way (an empty seq-NN folder, duplicate stamps), one line each.
+  std::vector<std::string> notes;
 };
 
 /// Runs the import. InputError (naming the file, line or frame and the fix) for any bad input; on

@@ -31,6 +31,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
+#include "pose_aware_depth/core/base/output_path.h"
 #include "pose_aware_depth/core/geometry/camera_model.h"
 #include "pose_aware_depth/core/geometry/camera_pose.h"
 
@@ -97,6 +98,16 @@ FrameRecord makeFrameRecord(std::int64_t id, int scene_id, const CameraIntrinsic
 std::vector<FrameRecord> readFramesCsv(const std::string& path);
 /// Reads meta.json; InputError naming the path when missing, not JSON or not an object.
 nlohmann::json readMetaJson(const std::string& path);
+
+/// The recogniser of output_path.h for dataset folders: "" when `dir` holds a dataset folder the
+/// package wrote (a meta.json with this format_version and, when `other_files_allowed` is false,
+/// nothing but rgb/, depth/, splits/, frames.csv and meta.json), else what is there ("a folder holding
+/// thesis.txt", "a folder whose meta.json is not of the dataset format").
+std::string foreignToDatasetFolder(const std::string& dir, bool other_files_allowed = false);
+/// The output request for a dataset folder (--out of synth, import, bag-to-dataset, ...).
+/// `replaced_whole`: the run replaces the folder (so other files in it would be lost and are refused),
+/// rather than writing into it.
+OutputRequest datasetFolderOutput(const std::string& flag, const std::string& dir, bool replaced_whole = true);
 /// Reads rgb/<id>.png and depth/<id>.png of a record and checks them against it: InputError naming
 /// the image for a missing or undecodable file, a wrong type (rgb must be 8-bit 3-channel, depth
 /// 16-bit 1-channel) or a size different from the record's width_px x height_px.

@@ -58,9 +58,15 @@ class FloorPoseCheckSummary {
   /// Empty when the prior agrees (or too few frames had a floor); otherwise one sentence per
   /// quantity naming the disagreement and its likely cause.
   std::string warning(const FloorPoseCheckThresholds& t = {}) const;
+  /// Whether enough frames showed a floor (t.min_frames) for a verdict at all.
+  bool judged(const FloorPoseCheckThresholds& t = {}) const;
+  /// Empty when judged; otherwise "not enough frames with a floor to judge (K of N checked frames show
+  /// one, at least M needed)": neither agreement nor disagreement may be claimed.
+  std::string notJudgedReason(const FloorPoseCheckThresholds& t = {}) const;
   /// {"frames_checked", "frames_without_floor", "pitch_deg" / "roll_deg" / "gravity_angle_deg" /
   ///  "height_m": {"median_abs", "p90_abs", "median_signed"} (null without data), "mean_prior_height_m",
-  ///  "mean_floor_height_m", "thresholds", "warning" (null when none)}.
+  ///  "mean_floor_height_m", "thresholds", "warning" (null when none), "verdict": "agrees",
+  ///  "disagrees" or "not enough frames with a floor"}.
   nlohmann::json toJson(const FloorPoseCheckThresholds& t = {}) const;
 
  private:

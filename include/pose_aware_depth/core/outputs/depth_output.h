@@ -56,8 +56,11 @@ enum class OracleAlignment { kMedian, kLeastSquares };
 /// raw: the raw output at the ground truth's resolution (CV_32FC1, NaN outside the crop); gt: CV_32FC1
 /// metres. Fits on pixels with gt finite in [min_depth_m, max_depth_m] and raw usable (finite, and
 /// > 0 for the depth kinds). Returns false (alignment untouched) when fewer than 2 such pixels exist or
-/// the fit is degenerate (no spread, non-positive scale).
+/// the fit is degenerate (no spread, non-positive scale); `reason` (optional) then says which, in words,
+/// and `no_ground_truth` (optional) is set when the frame had fewer than 2 ground-truth pixels in range
+/// at all (not a refusal of the fit: there was nothing to fit).
 bool oracleAlignment(const cv::Mat& raw, const cv::Mat& gt, DepthOutputKind kind, OracleAlignment method,
-                     double min_depth_m, double max_depth_m, DepthAlignment* alignment);
+                     double min_depth_m, double max_depth_m, DepthAlignment* alignment,
+                     std::string* reason = nullptr, bool* no_ground_truth = nullptr);
 
 }  // namespace pose_aware_depth

@@ -21,6 +21,7 @@
 #include <utility>
 #include <vector>
 
+#include "pose_aware_depth/core/base/output_path.h"
 #include "pose_aware_depth/core/synth/pose_presets.h"
 #include "pose_aware_depth/core/synth/pose_sample.h"
 #include "pose_aware_depth/core/synth/scene.h"
@@ -46,6 +47,9 @@ struct PosePool {
 
 /// The header row (without line end).
 const char* posePoolCsvHeader();
+/// The output request (output_path.h) for a pose CSV: an existing file is replaced only when it is a
+/// pose CSV (its first line after the "# key=value" metadata is the header above).
+OutputRequest posePoolCsvOutput(const std::string& flag, const std::string& path);
 
 /// Writes the file (meta lines, header, one row per sample). InputError naming the path when it
 /// cannot be written or when a row is not finite.
