@@ -1,8 +1,8 @@
-# Sourced by the resumable long-run scripts (train_robot_models.sh, ablate_sim_to_real.sh): their
-# commands run niced, each with its pid in $RUN/, so that a stop reaches them. Background commands
-# of a non-interactive shell start with SIGINT ignored, so a stop sends SIGTERM: padepth train /
-# train-pose then checkpoint and exit 143, synth and eval stop (their outputs are written to
-# temporary names, so nothing half-done looks finished).
+# Sourced by the resumable long-run scripts (train_robot_models.sh, ablate_sim_to_real.sh,
+# mount_transfer.sh): their commands run niced, each with its pid in $RUN/, so that a stop reaches
+# them. Background commands of a non-interactive shell start with SIGINT ignored, so a stop sends
+# SIGTERM: padepth train / train-pose then checkpoint and exit 143, synth and eval stop (their outputs
+# are written to temporary names, so nothing half-done looks finished).
 # The sourcing script sets DRY (1: print commands, run nothing), NICE, RUN and LOGS, and defines
 # say MESSAGE; jobs_trap_stop installs the handler, after which STOP=1 means a stop was requested.
 
@@ -39,3 +39,19 @@ jobs_on_signal() {
   done
 }
 jobs_trap_stop() { rm -f "$RUN/stop"; trap jobs_on_signal INT TERM; }
+
+# A work folder remembers the configuration it was made with: jobs_check_config WORK NAME FLAG writes
+# config_text (defined by the sourcing script) to WORK/config.txt, or, when the folder holds another
+# one, prints both and exits 2 (a resumed run must not mix two configurations).
+jobs_check_config() {
+  if [ -f "$1/config.txt" ]; then
+    if ! diff "$1/config.txt" <(config_text) > /dev/null; then
+      echo "$2: $1 was made with another configuration:" >&2
+      diff "$1/config.txt" <(config_text) >&2 || true
+      echo "use another $3 folder (or delete this one)" >&2
+      exit 2
+    fi
+  else
+    config_text > "$1/config.txt"
+  fi
+}

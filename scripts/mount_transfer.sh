@@ -87,6 +87,8 @@ done
 OUT="$(realpath -m "$OUT")"; WORK="$OUT/work"
 LOGS="$WORK/logs"; RUN="$WORK/run"; DRY=0
 mkdir -p "$WORK/bags" "$WORK/data" "$WORK/models" "$WORK/evals" "$LOGS" "$RUN"
+# shellcheck source=scripts/long_run_jobs.sh
+source "$ROOT/scripts/long_run_jobs.sh"
 exec 9> "$WORK/.lock"
 flock -n 9 || { echo "mount_transfer: another run holds $WORK/.lock" >&2; exit 1; }
 rm -f "$RUN"/*.pid
@@ -98,23 +100,12 @@ config_text() {
   printf 'PARENT_CPP=%s\nPARENT_VANILLA=%s\n' "$(sha256sum < "$PARENT_CPP" | cut -c1-16)" \
     "$(sha256sum < "$PARENT_VANILLA" | cut -c1-16)"
 }
-if [ -f "$WORK/config.txt" ]; then
-  if ! diff "$WORK/config.txt" <(config_text) > /dev/null; then
-    echo "mount_transfer: $WORK was made with another configuration:" >&2
-    diff "$WORK/config.txt" <(config_text) >&2 || true
-    echo "use another --out folder (or delete this one)" >&2
-    exit 2
-  fi
-else
-  config_text > "$WORK/config.txt"
-fi
+jobs_check_config "$WORK" mount_transfer --out
 # The progress log also records the machine's load (the run may share its cores with other work).
 say() {
   echo "[mount_transfer $(date +%H:%M:%S)] $*" >&2
   echo "$(date -u +%FT%TZ) load $(cut -d' ' -f1 /proc/loadavg 2>/dev/null || echo ?) $*" >> "$LOGS/progress.log"
 }
-# shellcheck source=scripts/long_run_jobs.sh
-source "$ROOT/scripts/long_run_jobs.sh"
 jobs_trap_stop
 
 # step NAME OUTPUT CMD...: skipped when OUTPUT exists; else CMD runs niced (its log: LOGS/NAME.log) and

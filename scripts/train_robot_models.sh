@@ -158,16 +158,7 @@ if [ "$DRY" = 0 ]; then
   exec 9> "$WORK/.lock"
   flock -n 9 || { echo "train_robot_models: another run holds $WORK/.lock" >&2; exit 1; }
   rm -f "$RUN"/*.pid
-  if [ -f "$WORK/config.txt" ]; then
-    if ! diff "$WORK/config.txt" <(config_text) > /dev/null; then
-      echo "train_robot_models: $WORK was made with another configuration:" >&2
-      diff "$WORK/config.txt" <(config_text) >&2 || true
-      echo "use another --work folder (or delete this one)" >&2
-      exit 2
-    fi
-  else
-    config_text > "$WORK/config.txt"
-  fi
+  jobs_check_config "$WORK" train_robot_models --work
   [ -x "$PADEPTH" ] || { echo "train_robot_models: no padepth at $PADEPTH (build first: scripts/build.sh)" >&2; exit 1; }
 fi
 if [ "$COLLECT_ONLY" = 1 ]; then collect; exit 0; fi

@@ -404,10 +404,7 @@ RenderedFrame FurnitureRenderer::render(const FurnishedRoomScene& scene, const C
                                         const FurnishedRenderOptions& fo) const {
   intrinsics.validate("render intrinsics");
   validateCameraPose(T_world_cam);
-  if (!(options.noise_sigma >= 0.0) || !std::isfinite(options.noise_sigma))
-    throw InputError("render options: noise_sigma must be finite and >= 0 (8-bit levels)");
-  if (!(options.exposure > 0.0) || !std::isfinite(options.exposure))
-    throw InputError("render options: exposure must be finite and > 0");
+  validateRenderOptions(options);
   if (fo.ambient_occlusion_rays < 0 || fo.ambient_occlusion_rays > 64 || !(fo.ambient_occlusion_m > 0.0))
     throw InputError("render options: ambient occlusion needs 0..64 rays and a length > 0");
   if (!scene.impl() || scene.impl()->renderer != impl_.get())

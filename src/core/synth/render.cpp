@@ -304,14 +304,18 @@ void validateCameraPose(const Eigen::Isometry3d& T) {
   }
 }
 
-RenderedFrame renderFrame(const Scene& scene, const CameraIntrinsics& intrinsics,
-                          const Eigen::Isometry3d& T_world_cam, const RenderOptions& options) {
-  intrinsics.validate("render intrinsics");
-  validateCameraPose(T_world_cam);
+void validateRenderOptions(const RenderOptions& options) {
   if (!(options.noise_sigma >= 0.0) || !std::isfinite(options.noise_sigma))
     throw InputError("render options: noise_sigma must be finite and >= 0 (8-bit levels)");
   if (!(options.exposure > 0.0) || !std::isfinite(options.exposure))
     throw InputError("render options: exposure must be finite and > 0");
+}
+
+RenderedFrame renderFrame(const Scene& scene, const CameraIntrinsics& intrinsics,
+                          const Eigen::Isometry3d& T_world_cam, const RenderOptions& options) {
+  intrinsics.validate("render intrinsics");
+  validateCameraPose(T_world_cam);
+  validateRenderOptions(options);
   if (scene.materials.empty())
     throw InputError("render: the scene has no materials; build it with makeScene()");
 

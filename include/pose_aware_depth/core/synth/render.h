@@ -54,6 +54,10 @@ RenderedFrame renderFrame(const Scene& scene, const CameraIntrinsics& intrinsics
 /// determinant +1): what every renderer checks before casting rays.
 void validateCameraPose(const Eigen::Isometry3d& T_world_cam);
 
+/// Throws InputError unless the options both renderers share are usable (noise_sigma finite and >= 0,
+/// exposure finite and > 0).
+void validateRenderOptions(const RenderOptions& options);
+
 /// Linear albedo (RGB, [0, 1]) of `material` at a surface point with texture coordinates
 /// (s, t) in metres (the two world axes spanning the face; for a cylinder side arc length and z).
 /// Exposed for tests and previews.
