@@ -381,7 +381,11 @@ TrainReport Trainer::run(const StopCallback& stop) {
             << "%  ETA " << formatDuration(eta);
           bar.update(m.str(), s.step == total);
         }
-        if (s.opt.val_every > 0 && s.step % s.opt.val_every == 0) validateNow();
+        if (s.opt.val_every > 0 && s.step % s.opt.val_every == 0) {
+          validateNow();
+          // A run killed outright (SIGKILL, the machine going away) then loses at most val_every steps.
+          s.writeCheckpoint(wallTotal());
+        }
         bool stop_now = false;
         if (stop) {
           TrainProgress p;

@@ -357,6 +357,33 @@ TEST_F(TrainerTest, ResumeEqualsUninterrupted) {
   }
 }
 
+// A run killed outright (no chance to write a checkpoint) resumes from its last validation, not from
+// the last epoch's end: the checkpoint as it stood at step 5 (validation at 4, epoch ends at 3 and 6)
+// resumes at step 4 and ends with the uninterrupted run's weights.
+TEST_F(TrainerTest, KilledRunResumesFromItsLastValidation) {
+  TrainOptions o = tinyOptions(TrainMode::kPda, "full_k.pt");
+  o.epochs = 3;
+  o.val_every = 2;
+  const TrainReport full = Trainer(o, memoryData()).run();
+  ASSERT_EQ(full.steps, 9);
+
+  o.out = root_ + "/killed.pt";
+  const std::string ckpt = o.out + ".ckpt", kept = root_ + "/killed_at_step5.ckpt";
+  const TrainReport run = Trainer(o, memoryData()).run([&](const TrainProgress& p) {
+    if (p.step == 5) fs::copy_file(ckpt, kept, fs::copy_options::overwrite_existing);
+    return false;
+  });
+  ASSERT_EQ(run.steps, 9);
+  ASSERT_TRUE(fs::exists(kept));
+  fs::copy_file(kept, ckpt, fs::copy_options::overwrite_existing);  // what a SIGKILL at step 5 leaves
+  o.resume = true;
+  const TrainReport rest = Trainer(o, memoryData()).run();
+  EXPECT_EQ(rest.steps, 9);
+  EXPECT_EQ(rest.steps_this_run, 5);
+  EXPECT_EQ(rest.last_weights_digest, full.last_weights_digest);
+  EXPECT_EQ(rest.best_step, full.best_step);
+}
+
 // The joint scheme: every frame enters the batch as its (flipped) original and as its PDA view, whose
 // CPP channel comes from the rotated pose; the batch equals what the core functions give by hand.
 TEST_F(TrainerTest, JointPdaBatchHoldsOriginalAndWarpedView) {
