@@ -50,6 +50,7 @@ min_confidence: 0.0         # [0, 1]; depth/image pixels with a lower depth/conf
 confidence_flip: false      # confidence also from a mirrored second forward (doubles the network cost)
 confidence_front_scale: 0.6 # confidence factor for predictions in front of the prior's floor; 0 = off
 confidence_edge_scale: 0.3  # confidence factor at depth discontinuities (ln z spread, 3x3); 0 = off
+confidence_align_support: 0.2 # aligned frames: share of the image supporting the floor fit for full confidence; 0 = off
 # Changeable while running (dynamic_reconfigure, cfg/DepthNodelet.cfg): fixed_pitch_deg, fixed_roll_deg,
 # fixed_height_m, on_stale_pose, max_pose_age, max_output_rate, align, align_smoothing_s, min_confidence,
 # colorized_min_m, colorized_max_m, obstacle_min_height_m, obstacle_max_height_m.

@@ -99,6 +99,7 @@ void DepthNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
     stat.add("min_confidence", pipeline_->minConfidence());
     stat.add("confidence_flip", config_.confidence_flip ? "true (second forward per frame)" : "false");
     stat.add("confidence_front_scale", config_.confidence.front_scale);
+    stat.add("confidence_align_support", config_.confidence.align_support_full);
     stat.add("confidence_edge_scale", config_.confidence.edge_scale);
     stat.add("confidence_published", s.confidence_published);
     stat.add("confidence_blanked_px", s.confidence_blanked_px);

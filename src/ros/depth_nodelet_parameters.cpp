@@ -47,6 +47,7 @@ bool DepthNodelet::readParameters(FramePipelineConfig* c) {
   pnh.param("confidence_flip", c->confidence_flip, false);
   pnh.param("confidence_front_scale", c->confidence.front_scale, c->confidence.front_scale);
   pnh.param("confidence_edge_scale", c->confidence.edge_scale, c->confidence.edge_scale);
+  pnh.param("confidence_align_support", c->confidence.align_support_full, c->confidence.align_support_full);
   pnh.param("pose_check", c->pose_check, false);
   pnh.param("pose_check_window_s", c->pose_check_options.window_s, 1.5);
   pnh.param("pose_check_min_frames", c->pose_check_options.min_frames, 5);
@@ -85,6 +86,11 @@ bool DepthNodelet::readParameters(FramePipelineConfig* c) {
     if (!(std::isfinite(c->confidence.front_scale) && c->confidence.front_scale >= 0.0 &&
           std::isfinite(c->confidence.edge_scale) && c->confidence.edge_scale >= 0.0)) {
       throw InputError("confidence_front_scale and confidence_edge_scale must be >= 0 (0 = that factor off)");
+    }
+    if (!(std::isfinite(c->confidence.align_support_full) && c->confidence.align_support_full >= 0.0 &&
+          c->confidence.align_support_full <= 1.0)) {
+      throw InputError("confidence_align_support " + std::to_string(c->confidence.align_support_full) +
+                       " must be in [0, 1] (a share of the image; 0 = that factor off)");
     }
     if (queue_size_ < 1 || imu_queue_size_ < 1) throw InputError("queue_size and imu_queue_size must be >= 1");
     const std::string outputs_problem = outputs_.readParameters(pnh);

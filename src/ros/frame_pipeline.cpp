@@ -281,6 +281,11 @@ void FramePipeline::addConfidence(const FrameInput& in, const DepthPrediction& p
   DepthConfidenceOptions o = config_.confidence;
   o.min_depth_m = c.depth_min_m;
   o.max_depth_m = c.depth_max_m;
+  // This frame's own floor evidence, also when its fit was refused and the scale is held or the
+  // model's own (floor_scale): a borrowed scale is not supported by what this frame sees.
+  if (r->align.active && !pred.model_raw.empty()) {
+    o.floor_support_fraction = std::min(1.0, static_cast<double>(r->align.support) / pred.model_raw.total());
+  }
   cv::Mat flipped;
   if (config_.confidence_flip) {
     // The same prediction of the mirrored view (intrinsics and roll mirrored, CONVENTIONS.md), with

@@ -27,10 +27,13 @@ cv::Mat depthConfidence(const cv::Mat& depth, const CameraIntrinsics& k, const C
     throw InputError("depth confidence: the flipped prediction must be a 32-bit float map of the depth's size");
   }
   if (!(o.min_depth_m > 0 && o.max_depth_m > o.min_depth_m && o.range_margin > 0 && o.range_floor >= 0 &&
-        o.range_floor <= 1 && o.floor_scale > 0 && o.flip_scale > 0 && o.edge_scale >= 0 && o.edge_radius_px >= 1 && o.front_scale >= 0)) {
+        o.range_floor <= 1 && o.floor_scale > 0 && o.flip_scale > 0 && o.edge_scale >= 0 && o.edge_radius_px >= 1 &&
+        o.front_scale >= 0 && o.align_support_full >= 0 && o.align_support_full <= 1 && o.align_floor >= 0 &&
+        o.align_floor <= 1 && !(o.floor_support_fraction < 0 || o.floor_support_fraction > 1))) {
     throw InputError("depth confidence options: need 0 < min_depth_m < max_depth_m, range_margin > 0, range_floor in "
                      "[0, 1], floor_scale > 0, flip_scale > 0, front_scale >= 0 (0: off), edge_scale >= 0 (0: off), "
-                     "edge_radius_px >= 1");
+                     "edge_radius_px >= 1, align_support_full in [0, 1] (0: off), align_floor in [0, 1], "
+                     "floor_support_fraction in [0, 1] or NaN (not aligned)");
   }
   const bool use_floor = prior != nullptr;
   Eigen::Vector3d g = Eigen::Vector3d::Zero();
@@ -69,6 +72,10 @@ cv::Mat depthConfidence(const cv::Mat& depth, const CameraIntrinsics& k, const C
     spread = hi - lo;
   }
   const double inv_edge = use_edges ? 1.0 / o.edge_scale : 0.0;
+  const double frame_factor =
+      (o.align_support_full > 0 && std::isfinite(o.floor_support_fraction))
+          ? o.align_floor + (1.0 - o.align_floor) * std::min(1.0, o.floor_support_fraction / o.align_support_full)
+          : 1.0;
   cv::Mat conf(depth.size(), CV_32FC1);
   for (int v = 0; v < depth.rows; ++v) {
     const float* d = depth.ptr<float>(v);
@@ -85,8 +92,8 @@ cv::Mat depthConfidence(const cv::Mat& depth, const CameraIntrinsics& k, const C
       const double lz = std::log(z);
       const double margin = std::min(lz - ln_min, ln_max - lz);
       double conf_v = margin >= o.range_margin
-                          ? 1.0
-                          : o.range_floor + (1.0 - o.range_floor) * std::max(0.0, margin) / o.range_margin;
+                          ? frame_factor
+                          : frame_factor * (o.range_floor + (1.0 - o.range_floor) * std::max(0.0, margin) / o.range_margin);
       if (use_floor && h > 0) {
         const double s = g.x() * (u - k.cx) / k.fx + s_row;
         if (s > 0) {

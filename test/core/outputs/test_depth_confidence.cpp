@@ -113,6 +113,33 @@ TEST(DepthConfidence, MinConfidenceBlanksToNaNNeverZero) {
   for (int i = 0; i < 4; ++i) EXPECT_NE(d.at<float>(i), 0.0f);
 }
 
+// Alignment factor: one value for the whole frame, align_floor + (1 - align_floor) min(1, q / full),
+// multiplying the per-pixel factors; NaN (not aligned) or full = 0 (off): 1.
+TEST(DepthConfidence, AlignmentFactorScalesTheFrameByItsFloorSupport) {
+  const pad::CameraIntrinsics k = pad::CameraIntrinsics::centred(40, 30, 35.0);
+  cv::Mat depth(30, 40, CV_32FC1, cv::Scalar(3.0f));
+  depth.at<float>(0, 0) = 10.0f;  // at the range limit: range_floor
+  depth.at<float>(0, 1) = std::numeric_limits<float>::quiet_NaN();
+  pad::DepthConfidenceOptions o;
+  o.edge_scale = 0.0;
+  const cv::Mat unaligned = pad::depthConfidence(depth, k, nullptr, cv::Mat(), o);
+  EXPECT_FLOAT_EQ(unaligned.at<float>(10, 10), 1.0f);
+  const struct { double q, factor; } cases[] = {{0.0, 0.3}, {0.05, 0.475}, {0.1, 0.65}, {0.2, 1.0}, {0.9, 1.0}};
+  for (const auto& c : cases) {
+    o.floor_support_fraction = c.q;
+    const cv::Mat m = pad::depthConfidence(depth, k, nullptr, cv::Mat(), o);
+    EXPECT_NEAR(m.at<float>(10, 10), c.factor, 1e-6) << c.q;
+    EXPECT_NEAR(m.at<float>(0, 0), c.factor * o.range_floor, 1e-6) << c.q;
+    EXPECT_EQ(m.at<float>(0, 1), 0.0f);
+  }
+  o.floor_support_fraction = 0.05;
+  o.align_support_full = 0.0;  // off
+  EXPECT_FLOAT_EQ(pad::depthConfidence(depth, k, nullptr, cv::Mat(), o).at<float>(10, 10), 1.0f);
+  o.align_support_full = 0.1;
+  o.align_floor = 0.0;
+  EXPECT_NEAR(pad::depthConfidence(depth, k, nullptr, cv::Mat(), o).at<float>(10, 10), 0.5, 1e-6);
+}
+
 TEST(DepthConfidence, BadInputIsAnError) {
   const pad::CameraIntrinsics k = pad::CameraIntrinsics::centred(40, 30, 35.0);
   const cv::Mat depth(30, 40, CV_32FC1, cv::Scalar(2.0f));
@@ -133,6 +160,17 @@ TEST(DepthConfidence, BadInputIsAnError) {
   EXPECT_THROW(pad::depthConfidence(depth, k, nullptr, cv::Mat(), o), pad::InputError);
   o = pad::DepthConfidenceOptions();
   o.edge_radius_px = 0;
+  EXPECT_THROW(pad::depthConfidence(depth, k, nullptr, cv::Mat(), o), pad::InputError);
+  for (double bad_fraction : {-0.1, 1.5, std::numeric_limits<double>::infinity()}) {
+    o = pad::DepthConfidenceOptions();
+    o.floor_support_fraction = bad_fraction;
+    EXPECT_THROW(pad::depthConfidence(depth, k, nullptr, cv::Mat(), o), pad::InputError) << bad_fraction;
+  }
+  o = pad::DepthConfidenceOptions();
+  o.align_floor = 1.2;
+  EXPECT_THROW(pad::depthConfidence(depth, k, nullptr, cv::Mat(), o), pad::InputError);
+  o = pad::DepthConfidenceOptions();
+  o.align_support_full = -0.2;
   EXPECT_THROW(pad::depthConfidence(depth, k, nullptr, cv::Mat(), o), pad::InputError);
   cv::Mat d = depth.clone();
   EXPECT_THROW(pad::blankLowConfidence(&d, cv::Mat(1, 1, CV_32FC1), 0.5), pad::InputError);

@@ -15,6 +15,7 @@
 #include "pose_aware_depth/core/base/error.h"
 #include "pose_aware_depth/ros/frame_pipeline.h"
 #include "ros_test_support.h"
+#include "../../common/ranking.h"
 
 namespace pose_aware_depth {
 namespace {
@@ -28,27 +29,7 @@ struct Scored {
   std::vector<std::vector<std::pair<float, bool>>> variants;  // the same pixels, confidence of each variant
 };
 
-// P(confidence of a good pixel > that of a bad one), ties counted half.
-double auroc(std::vector<std::pair<float, bool>> v) {
-  std::sort(v.begin(), v.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-  double rank_sum = 0.0, good = 0.0;
-  std::size_t i = 0;
-  while (i < v.size()) {
-    std::size_t j = i;
-    while (j < v.size() && v[j].first == v[i].first) ++j;
-    const double mid_rank = 0.5 * (i + 1 + j);  // 1-based mean rank of the tie group
-    for (std::size_t q = i; q < j; ++q) {
-      if (v[q].second) {
-        rank_sum += mid_rank;
-        good += 1.0;
-      }
-    }
-    i = j;
-  }
-  const double bad = static_cast<double>(v.size()) - good;
-  if (good == 0 || bad == 0) return std::nan("");
-  return (rank_sum - good * (good + 1) / 2.0) / (good * bad);
-}
+using test_ranking::auroc;
 
 Scored run(bool flip, double min_confidence, const std::vector<DepthConfidenceOptions>& variants = {}) {
   static const test::SyntheticCamera cam("interiornet", false, 160, 120, 12.0, 5, 4);
@@ -141,6 +122,75 @@ TEST(Confidence, RanksPixelsByErrorAndMinConfidenceBlanksToNaN) {
   EXPECT_LT(kept.px.size(), flip.px.size());
   EXPECT_GT(kept.px.size(), flip.px.size() / 10);
   std::cout << "min_confidence 0.5 (flip) keeps " << kept.px.size() << " of " << flip.px.size() << " pixels\n";
+}
+
+// The alignment factor (depth_confidence.h) under align floor_scale: the shipped metric model on a new
+// camera, its scale corrected frame by frame where the floor supports it. Frames of three pose
+// presets (the Natural, ScanNet-like and Uniform trajectories, 4 rooms each, 24 frames 1 s apart, no
+// pooling over time so that each frame stands on its own fit). The same pixels are ranked by the
+// confidence with the factor (the pipeline's) and without it (align_support_full 0).
+// Measured (models/default_cpp_pda.pt, 288 frames, 5.03 M pixels with ground truth in [1, 10] m):
+// 0.614 with the factor, 0.563 without; the factor at full support 0.1 / 0.3: 0.613 / 0.612; with
+// align_floor 0 (a frame without floor support blanked whole): 0.618. Bounds: with > without + 0.03.
+TEST(Confidence, AlignmentFactorRanksFramesByTheirFloorSupport) {
+  std::vector<std::pair<float, bool>> with, without;
+  int frames = 0, corrected = 0;
+  for (const char* preset : {"interiornet", "scannet", "uniform"}) {
+    for (int seed : {4, 5, 6, 7}) {
+      const test::SyntheticCamera cam(preset, false, 160, 120, 24.0, seed, 4);
+      FramePipelineConfig c;
+      c.model_path = std::string(PADEPTH_SOURCE_DIR) + "/models/default_cpp_pda.pt";
+      c.align = "floor_scale";
+      c.align_smoothing_s = 0.0;
+      c.pose.source = PoseSourceKind::kTf;
+      c.pose.height_source = HeightSourceKind::kTf;
+      c.pose.tf_timeout_s = 0.0;
+      c.pose_check = false;
+      FramePipeline pipe(c);
+      tf2::BufferCore buf(ros::Duration(100.0));
+      for (const auto& t : test::staticTf()) buf.setTransform(t, "test", true);
+      const BufferCoreLookup lookup(buf);
+      DepthConfidenceOptions off = c.confidence;
+      off.min_depth_m = pipe.predictor().contract().depth_min_m;
+      off.max_depth_m = pipe.predictor().contract().depth_max_m;
+      off.align_support_full = 0.0;
+      for (double t = 0.5; t < 24.0; t += 1.0) {
+        const test::SyntheticFrame f = cam.frame(t);
+        for (const auto& tr : test::dynamicTf(f, kT0 + ros::Duration(t))) buf.setTransform(tr, "test", false);
+        FrameInput in;
+        in.rgb = f.rgb;
+        in.intrinsics = cam.intrinsics();
+        in.stamp = kT0 + ros::Duration(t);
+        in.frame_id = test::kOptical;
+        const FrameResult r = pipe.process(in, &lookup, false, true);
+        ASSERT_EQ(r.outcome, FrameOutcome::kDepth) << r.pose_status;
+        ASSERT_TRUE(r.align.active);
+        ++frames;
+        if (r.align.fitted) ++corrected;
+        const cv::Mat plain = depthConfidence(r.depth, r.intrinsics, &f.truth, cv::Mat(), off);
+        for (int v = 0; v < r.depth.rows; ++v) {
+          for (int u = 0; u < r.depth.cols; ++u) {
+            const float d = r.depth.at<float>(v, u), g = f.depth.at<float>(v, u);
+            if (!(g >= 1.0f && g <= 10.0f) || !std::isfinite(d)) continue;
+            const bool good = std::abs(d - g) / g <= 0.25f;
+            with.push_back({r.confidence.at<float>(v, u), good});
+            without.push_back({plain.at<float>(v, u), good});
+            // Never above the confidence without the factor: it only lowers weakly supported frames.
+            ASSERT_LE(with.back().first, without.back().first + 1e-6f);
+          }
+        }
+      }
+    }
+  }
+  const double a_with = auroc(with), a_without = auroc(without);
+  std::cout << "floor_scale: confidence AUROC with the alignment factor " << a_with << ", without " << a_without
+            << " over " << with.size() << " pixels of " << frames << " frames (" << corrected << " corrected)\n";
+  RecordProperty("auroc_align_factor", std::to_string(a_with));
+  RecordProperty("auroc_without_align_factor", std::to_string(a_without));
+  EXPECT_EQ(frames, 288);
+  EXPECT_GT(corrected, 30);  // measured 96: the factor has both kinds of frame to tell apart
+  EXPECT_LT(corrected, 250);
+  EXPECT_GT(a_with, a_without + 0.03);
 }
 
 // The live setters (dynamic_reconfigure) refuse bad values by name and change nothing.

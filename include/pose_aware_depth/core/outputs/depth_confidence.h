@@ -1,6 +1,6 @@
 #pragma once
 // Per-pixel confidence of a depth prediction, in [0, 1], from what the pipeline knows without ground
-// truth. The product of up to five factors, each in [0, 1]:
+// truth. The product of up to six factors, each in [0, 1]:
 //
 //  - floor: along a ray that goes down (pose prior, CONVENTIONS.md) nothing lies beyond the floor, at
 //    z-depth h / s. A prediction z beyond it is wrong by at least z / (h / s) - 1 wherever the prior is
@@ -19,10 +19,19 @@
 //  - range: the model's output is clamped to the contract's depth range [min_depth_m, max_depth_m];
 //    a prediction near either end may be a saturated one (the true depth beyond the range). The factor
 //    rises linearly from range_floor at the limit to 1 at a log-distance range_margin inside it.
+//  - alignment (frames whose scale comes from a floor fit, floor_alignment.h): an aligned frame is only
+//    as right as its scale, and the scale only as good as the floor that supports it. The share q of
+//    the image whose pixels support the frame's fit gives align_floor + (1 - align_floor) min(1, q /
+//    align_support_full), one value for the whole frame. Measured on aligned frames, it ranks pixels
+//    where the per-pixel factors cannot: a frame's error is mostly its scale error
+//    (docs/FLOOR_ALIGNMENT.md, "Confidence from the alignment"). The fit's residual on its own support
+//    was measured too and ranks nothing (it is small by construction: the support is what fits).
 //  - flip (optional): the disagreement of a second forward on the mirrored image (flip test-time
 //    augmentation, flipped back): exp(-|ln z - ln z_flip| / flip_scale). It doubles the network cost.
 //
 // Invalid (NaN) depth has confidence 0. Core only (OpenCV, std); the flipped forward is the caller's.
+#include <limits>
+
 #include <opencv2/core.hpp>
 
 #include "pose_aware_depth/core/geometry/camera_model.h"
@@ -48,6 +57,15 @@ struct DepthConfidenceOptions {
   /// which it has fallen to 1 / e; 0: off.
   double edge_scale = 0.3;
   int edge_radius_px = 1;  ///< pixels of the map the confidence is computed on
+  /// Alignment factor: the share of the image supporting the frame's floor fit at which it reaches 1;
+  /// 0: off.
+  double align_support_full = 0.2;
+  /// Alignment factor of a frame whose fit has no support at all (not 0: a frame that keeps its
+  /// model's own scale, or borrows a recent one, is not blanked wholesale by min_confidence).
+  double align_floor = 0.3;
+  /// Per frame: the share of the map's pixels that support its floor fit (FloorAlignmentResult::support
+  /// over the map's pixels, refused fits included); NaN: the frame is not aligned (factor 1).
+  double floor_support_fraction = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// depth: CV_32FC1 m, NaN invalid, at `intrinsics`' size. prior: may be null (no floor factor).
