@@ -31,6 +31,29 @@ struct Scored {
 
 using test_ranking::auroc;
 
+// Generated frames of a camera through the pipeline, their true pose on tf.
+class TfReplay {
+ public:
+  TfReplay() : buf_(ros::Duration(100.0)), lookup_(buf_) {
+    for (const auto& t : test::staticTf()) buf_.setTransform(t, "test", true);
+  }
+  /// The frame at t s (returned in *f) processed with the confidence requested.
+  FrameResult process(FramePipeline* pipe, const test::SyntheticCamera& cam, double t, test::SyntheticFrame* f) {
+    *f = cam.frame(t);
+    for (const auto& tr : test::dynamicTf(*f, kT0 + ros::Duration(t))) buf_.setTransform(tr, "test", false);
+    FrameInput in;
+    in.rgb = f->rgb;
+    in.intrinsics = cam.intrinsics();
+    in.stamp = kT0 + ros::Duration(t);
+    in.frame_id = test::kOptical;
+    return pipe->process(in, &lookup_, false, true);
+  }
+
+ private:
+  tf2::BufferCore buf_;
+  const BufferCoreLookup lookup_;
+};
+
 Scored run(bool flip, double min_confidence, const std::vector<DepthConfidenceOptions>& variants = {}) {
   static const test::SyntheticCamera cam("interiornet", false, 160, 120, 12.0, 5, 4);
   FramePipelineConfig c;
@@ -42,20 +65,12 @@ Scored run(bool flip, double min_confidence, const std::vector<DepthConfidenceOp
   c.pose_check = false;
   FramePipeline pipe(c);
   pipe.setMinConfidence(min_confidence);
-  tf2::BufferCore buf(ros::Duration(100.0));
-  for (const auto& t : test::staticTf()) buf.setTransform(t, "test", true);
-  const BufferCoreLookup lookup(buf);
+  TfReplay replay;
   Scored s;
   s.variants.resize(variants.size());
   for (double t = 0.5; t < 12.0; t += 1.0) {
-    const test::SyntheticFrame f = cam.frame(t);
-    for (const auto& tr : test::dynamicTf(f, kT0 + ros::Duration(t))) buf.setTransform(tr, "test", false);
-    FrameInput in;
-    in.rgb = f.rgb;
-    in.intrinsics = cam.intrinsics();
-    in.stamp = kT0 + ros::Duration(t);
-    in.frame_id = test::kOptical;
-    const FrameResult r = pipe.process(in, &lookup, false, true);
+    test::SyntheticFrame f;
+    const FrameResult r = replay.process(&pipe, cam, t, &f);
     EXPECT_EQ(r.outcome, FrameOutcome::kDepth) << r.pose_status;
     if (r.outcome != FrameOutcome::kDepth) continue;
     ++s.frames;
@@ -147,22 +162,14 @@ TEST(Confidence, AlignmentFactorRanksFramesByTheirFloorSupport) {
       c.pose.tf_timeout_s = 0.0;
       c.pose_check = false;
       FramePipeline pipe(c);
-      tf2::BufferCore buf(ros::Duration(100.0));
-      for (const auto& t : test::staticTf()) buf.setTransform(t, "test", true);
-      const BufferCoreLookup lookup(buf);
+      TfReplay replay;
       DepthConfidenceOptions off = c.confidence;
       off.min_depth_m = pipe.predictor().contract().depth_min_m;
       off.max_depth_m = pipe.predictor().contract().depth_max_m;
       off.align_support_full = 0.0;
       for (double t = 0.5; t < 24.0; t += 1.0) {
-        const test::SyntheticFrame f = cam.frame(t);
-        for (const auto& tr : test::dynamicTf(f, kT0 + ros::Duration(t))) buf.setTransform(tr, "test", false);
-        FrameInput in;
-        in.rgb = f.rgb;
-        in.intrinsics = cam.intrinsics();
-        in.stamp = kT0 + ros::Duration(t);
-        in.frame_id = test::kOptical;
-        const FrameResult r = pipe.process(in, &lookup, false, true);
+        test::SyntheticFrame f;
+        const FrameResult r = replay.process(&pipe, cam, t, &f);
         ASSERT_EQ(r.outcome, FrameOutcome::kDepth) << r.pose_status;
         ASSERT_TRUE(r.align.active);
         ++frames;
