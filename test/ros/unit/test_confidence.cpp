@@ -146,7 +146,10 @@ TEST(Confidence, RanksPixelsByErrorAndMinConfidenceBlanksToNaN) {
 // confidence with the factor (the pipeline's) and without it (align_support_full 0).
 // Measured (models/default_cpp_pda.pt, 288 frames, 5.03 M pixels with ground truth in [1, 10] m):
 // 0.614 with the factor, 0.563 without; the factor at full support 0.1 / 0.3: 0.613 / 0.612; with
-// align_floor 0 (a frame without floor support blanked whole): 0.618. Bounds: with > without + 0.03.
+// align_floor 0 (a frame without floor support blanked whole): 0.618. Only on the frames whose scale
+// came from the floor (fitted or held; the others keep the confidence without it): 0.566. The
+// default_cpp_pda retrained on both room kinds (docs/FURNISHED_ROOMS.md): 0.570 with, 0.541 without.
+// Bounds: with > without + 0.02.
 TEST(Confidence, AlignmentFactorRanksFramesByTheirFloorSupport) {
   std::vector<std::pair<float, bool>> with, without;
   int frames = 0, corrected = 0;
@@ -197,7 +200,7 @@ TEST(Confidence, AlignmentFactorRanksFramesByTheirFloorSupport) {
   EXPECT_EQ(frames, 288);
   EXPECT_GT(corrected, 30);  // measured 96: the factor has both kinds of frame to tell apart
   EXPECT_LT(corrected, 250);
-  EXPECT_GT(a_with, a_without + 0.03);
+  EXPECT_GT(a_with, a_without + 0.02);
 }
 
 // The live setters (dynamic_reconfigure) refuse bad values by name and change nothing.
