@@ -289,6 +289,7 @@ if(CATKIN_ENABLE_TESTING)
     add_custom_command(OUTPUT ${PADEPTH_ROS_TEST_MODELS}/stamp
       COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/test/ros/make_test_models.py ${PADEPTH_ROS_TEST_MODELS}
       DEPENDS ${PROJECT_SOURCE_DIR}/test/ros/make_test_models.py ${PROJECT_SOURCE_DIR}/scripts/make_models.py
+              ${PROJECT_SOURCE_DIR}/models/default_cpp_pda.pt
       COMMENT "Making the ROS tests' TorchScript models in ${PADEPTH_ROS_TEST_MODELS}")
     add_custom_target(padepth_ros_test_models DEPENDS ${PADEPTH_ROS_TEST_MODELS}/stamp)
     # gtest-only ROS-layer tests (no roscore): test/ros/unit/*.cpp -> test_ros_unit.

@@ -8,6 +8,9 @@ Usage: make_test_models.py OUT_DIR   (run by CMake before the ROS tests; about 5
   tiny_clip.pt      the same net with the CPP-Clip encoding, seed 2
   tiny_none.pt      RGB-only (vanilla, 3 channels), seed 3
   tiny_range.pt     tiny_cpp with a 0.5-20 m depth range in its contract
+  default_cpp_pda_x1.3.pt
+                    the shipped models/default_cpp_pda.pt with its contract's depth range x1.3 (its log
+                    normalisation then puts every depth 30 % further: a metric model off in scale)
   pose.pt           pose regressor (posenet, 32x24)
   slow_cpp.pt       UNet base 32, 3 poolings, 320x240, cpp: a forward of ~0.1-0.3 s on 1 thread, so a
                     30 Hz input must drop frames (drop test)
@@ -54,6 +57,15 @@ def main():
     contract["depth"]["min_m"] = 0.5
     contract["depth"]["max_m"] = 20.0
     torch.jit.save(m, os.path.join(out, "tiny_range.pt"), _extra_files={mm.CONTRACT_FILE: json.dumps(contract)})
+
+    # The shipped default with a scale error: the same weights, its depth range x1.3.
+    files = {mm.CONTRACT_FILE: ""}
+    m = torch.jit.load(os.path.join(HERE, "..", "..", "models", "default_cpp_pda.pt"), _extra_files=files)
+    contract = json.loads(files[mm.CONTRACT_FILE])
+    contract["depth"]["min_m"] *= 1.3
+    contract["depth"]["max_m"] *= 1.3
+    torch.jit.save(m, os.path.join(out, "default_cpp_pda_x1.3.pt"),
+                   _extra_files={mm.CONTRACT_FILE: json.dumps(contract)})
 
     # A relative inverse-depth "network" that sees a floor: the image is ignored.
     import math
