@@ -34,6 +34,7 @@ TEST(NodeletModelError, BadModelsReportErrorAndTheManagerKeepsWorking) {
       {"cam_no_contract", "no_contract.pt", "contract"},
       {"cam_bad_param", "tiny_cpp.pt", "pose_source 'gps' is not one of imu, tf, fixed, predicted"},
       {"cam_bad_param_rate", "tiny_cpp.pt", "max_output_rate -1.000000 Hz must be finite and >= 0"},
+      {"cam_bad_param_conf", "tiny_cpp.pt", "confidence_align_support 1.500000 must be in [0, 1]"},
   };
   std::vector<image_transport::CameraPublisher> inputs;
   std::vector<std::unique_ptr<OutputCollector>> outputs;
