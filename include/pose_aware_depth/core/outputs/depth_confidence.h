@@ -19,7 +19,7 @@
 //  - range: the model's output is clamped to the contract's depth range [min_depth_m, max_depth_m];
 //    a prediction near either end may be a saturated one (the true depth beyond the range). The factor
 //    rises linearly from range_floor at the limit to 1 at a log-distance range_margin inside it.
-//  - alignment (frames whose scale comes from a floor fit, floor_alignment.h): an aligned frame is only
+//  - alignment (frames of a pipeline that aligns to the floor, floor_alignment.h): an aligned frame is only
 //    as right as its scale, and the scale only as good as the floor that supports it. The share q of
 //    the image whose pixels support the frame's fit gives align_floor + (1 - align_floor) min(1, q /
 //    align_support_full), one value for the whole frame. Measured on aligned frames, it ranks pixels
