@@ -18,7 +18,7 @@
 # Usage: scripts/mount_transfer.sh --out DIR [--mount-a H,P] [--mount-b H,P] [--steps N] [--seed S]
 #                                  [--threads N]
 #   --out DIR       results folder (created); the work (bags, datasets, models, evaluations, logs) goes
-#                   to DIR/work/ and is kept (about 0.7 GB at the defaults; delete it when done)
+#                   to DIR/intermediate/ and is kept (about 0.7 GB at the defaults; delete it when done)
 #   --mount-a H,P   the training mount, also tested: camera height above the floor (m, (0.05, 3)) and
 #                   pitch (deg, (0, 180), 90 = level). Default 0.45,90: a small ground robot
 #   --mount-b H,P   the changed mount. Default 1.2,65: a mast looking down
@@ -27,12 +27,12 @@
 #   --threads N     LibTorch threads of the trainings and evaluations, and render threads (default 2)
 # Environment: the sizes TRAIN_ROOMS (2), TRAIN_SECONDS (60, per room), TEST_SECONDS (60), RATE (5 Hz),
 # WIDTH, HEIGHT (320, 240), BATCH (8), VAL_EVERY (50); PARENT_CPP, PARENT_VANILLA (models/default_cpp_pda.pt,
-# models/default_vanilla.pt); PADEPTH (devel/lib/pose_aware_depth/padepth), NICE (10). A work folder
+# models/default_vanilla.pt); PADEPTH (devel/lib/pose_aware_depth/padepth), NICE (10). An intermediate folder
 # records the flags and sizes (config.txt) and refuses other ones.
 #
 # Resumption: rerun the same command. Every step writes under a temporary name and is skipped once its
 # output exists; a training stopped by SIGINT or SIGTERM checkpoints (MODEL.pt.ckpt) and resumes.
-# Failure: the script stops at the first failing step, names it and its log, keeps DIR/work and exits 1
+# Failure: the script stops at the first failing step, names it and its log, keeps DIR/intermediate and exits 1
 # (2 for bad flags). The defaults take about 13 min of CPU: 13 min alone on a 2-core machine, longer when
 # it is shared (docs/MOUNT_TRANSFER.md has the figures).
 set -euo pipefail
@@ -84,7 +84,7 @@ for m in "$HA $PA" "$HB $PB"; do
     || case "$msg" in *mount*) bad "$msg" ;; esac
 done
 
-OUT="$(realpath -m "$OUT")"; WORK="$OUT/work"
+OUT="$(realpath -m "$OUT")"; WORK="$OUT/intermediate"
 LOGS="$WORK/logs"; RUN="$WORK/run"; DRY=0
 mkdir -p "$WORK/bags" "$WORK/data" "$WORK/models" "$WORK/evals" "$LOGS" "$RUN"
 # shellcheck source=scripts/long_run_jobs.sh
@@ -110,7 +110,7 @@ jobs_trap_stop
 
 # step NAME OUTPUT CMD...: skipped when OUTPUT exists; else CMD runs niced (its log: LOGS/NAME.log) and
 # its wall time is recorded. CMD writes OUTPUT.tmp* and the step renames it, so nothing half-done looks
-# finished. A failure names the step and its log and ends the script with the work folder kept.
+# finished. A failure names the step and its log and ends the script with the intermediate folder kept.
 step() {
   local name="$1" output="$2" t0 rc=0 log; shift 2
   [ -e "$output" ] && return 0
@@ -120,7 +120,7 @@ step() {
   run "$@" >> "$log" 2>&1 || rc=$?
   if [ "$STOP" = 1 ]; then say "stopped during '$name'; run the same command again to continue"; exit 130; fi
   if [ "$rc" != 0 ]; then
-    say "step '$name' FAILED (exit $rc); log: $log; the work folder $WORK is kept for inspection"
+    say "step '$name' FAILED (exit $rc); log: $log; the intermediate folder $WORK is kept for inspection"
     tail -n 15 "$log" >&2 || true
     exit 1
   fi
@@ -182,10 +182,10 @@ for mount in a b; do
 done
 
 # ---- 5. the results ---------------------------------------------------------------------------------
-# Always rewritten (cheap), so a rerun reflects the work folder as it is.
+# Always rewritten (cheap), so a rerun reflects the intermediate folder as it is.
 say "report"
 run "$PY" "$ROOT/scripts/mount_transfer_report.py" --work "$WORK" --out "$OUT" > "$LOGS/report.log" 2>&1 || {
-  say "step 'report' FAILED; log: $LOGS/report.log; the work folder $WORK is kept for inspection"
+  say "step 'report' FAILED; log: $LOGS/report.log; the intermediate folder $WORK is kept for inspection"
   cat "$LOGS/report.log" >&2
   exit 1
 }

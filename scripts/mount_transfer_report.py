@@ -1,8 +1,8 @@
 #!/usr/bin/python3
-"""The results of scripts/mount_transfer.sh from its work folder: OUT/mount_transfer.json, OUT/report.md and
+"""The results of scripts/mount_transfer.sh from its intermediate folder: OUT/mount_transfer.json, OUT/report.md and
 OUT/mount_b_breakdown.png (bag-eval's AbsRel per true pitch bin of the four models on the mount-B bag).
 
-Usage: scripts/mount_transfer_report.py --work OUT/work --out OUT
+Usage: scripts/mount_transfer_report.py --work OUT/intermediate --out OUT
 
 mount_transfer.json holds exactly {"mount_a": [h, pitch], "mount_b": [h, pitch], "steps": N, "models":
 {NAME: {"mount_a": {"abs_rel": x, "delta1": y}, "mount_b": {...}}}} for the names parent_cpp_pda,
@@ -31,7 +31,7 @@ def read_config(work):
     cfg = {}
     path = os.path.join(work, "config.txt")
     if not os.path.exists(path):
-        fail("no %s: not a mount_transfer.sh work folder" % path)
+        fail("no %s: not a mount_transfer.sh intermediate folder" % path)
     with open(path, encoding="utf-8") as f:
         for line in f:
             if "=" in line:
@@ -184,7 +184,7 @@ def main():
     md.append("- machine: %s, %d cores, %s %s; report written %s" %
               (cpu_model(), os.cpu_count() or 0, platform.system(), platform.machine(),
                datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")))
-    md.append("- per-model details (pose error, coverage, every frame): `work/evals/test_a/`, `work/evals/test_b/`")
+    md.append("- per-model details (pose error, coverage, every frame): `intermediate/evals/test_a/`, `intermediate/evals/test_b/`")
 
     with open(os.path.join(a.out, "report.md"), "w", encoding="utf-8") as f:
         f.write("\n".join(md) + "\n")

@@ -69,7 +69,7 @@ TEST(MountTransfer, SmallRunWritesTheJsonWithEveryModelScoredOnEveryBag) {
   // Every model scored on every test bag, on the same frames (bag-eval scores a frame only when every
   // model gave depth for it), and the JSON's figures are bag-eval's pooled ones.
   for (const char* mount : {"a", "b"}) {
-    const json e = readJson(out + "/work/evals/test_" + std::string(mount) + "/metrics.json");
+    const json e = readJson(out + "/intermediate/evals/test_" + std::string(mount) + "/metrics.json");
     ASSERT_EQ(e["models"].size(), 4u);
     const long long frames = e["models"][0]["counts"]["frames_scored"].get<long long>();
     EXPECT_GE(frames, 8) << mount;
@@ -118,18 +118,18 @@ TEST(MountTransfer, BadFlagsExit2AndAFailingStepIsNamed) {
     EXPECT_EQ(r.exit_code, 2) << c.args << ": " << r.output;
     EXPECT_NE(r.output.find(c.expect), std::string::npos) << c.args << ": " << r.output;
   }
-  EXPECT_FALSE(fs::exists(out)) << "bad flags must not start a work folder";
+  EXPECT_FALSE(fs::exists(out)) << "bad flags must not start an intermediate folder";
 
   // A parent that is no model: the bags and the dataset are made, then the first fine-tuning fails;
-  // the script names that step and its log and keeps the work folder.
+  // the script names that step and its log and keeps the intermediate folder.
   const std::string not_a_model = bagtest::scratchDir() + "/not_a_model.pt";
   std::ofstream(not_a_model) << "not a TorchScript file\n";
   const bagtest::CommandResult r = bagtest::runCommand(script("PARENT_CPP=" + not_a_model, "--out " + out));
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_NE(r.output.find("step 'fine-tune finetuned_cpp_pda' FAILED"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("kept for inspection"), std::string::npos) << r.output;
-  EXPECT_TRUE(fs::exists(out + "/work/data/train_a/frames.csv"));
-  EXPECT_TRUE(fs::exists(out + "/work/logs/fine-tune_finetuned_cpp_pda.log"));
+  EXPECT_TRUE(fs::exists(out + "/intermediate/data/train_a/frames.csv"));
+  EXPECT_TRUE(fs::exists(out + "/intermediate/logs/fine-tune_finetuned_cpp_pda.log"));
   EXPECT_FALSE(fs::exists(out + "/mount_transfer.json"));
 }
 
