@@ -36,13 +36,14 @@ Eigen::Vector3d freePosition(const pad::Scene& s, double height, std::uint64_t s
 
 }  // namespace
 
-// Measured with the robot-recipe default_cpp_pda.pt (6 views, 160x120, rooms of seed 18, camera 1.3 m
-// up, pitch 90 and 80 deg, roll 3 deg): per-view median relative range error 0.23-0.48, pooled median
-// 0.39 (p90 0.56), pooled median absolute error 0.83 m (p90 2.5 m); every bin with a ground-truth
-// return has a predicted one. (The 1-10 m demonstrator it replaced: pooled median 0.31, p90 0.58; the
-// robot model is weaker near level pitch, models/README.md.) The scan keeps the nearest point per
-// bearing, so it inherits the depth's underestimates. Bounds: pooled median relative error < 0.45,
-// returns in >= 90 % of the truth's bins.
+// Measured with the robot-recipe default_cpp_pda.pt (24 views, 160x120, the 12 rooms of seed 18, camera
+// 1.3 m up, pitch 90 and 80 deg, roll 3 deg): per-view median relative range error 0.13-1.55, pooled
+// median 0.454 (p90 0.912), pooled median absolute error 1.15 m (p90 2.9 m); every bin with a
+// ground-truth return has a predicted one. The rooms differ a lot, so fewer views say little: the first
+// 6 of these gave a pooled median of 0.39 on their own. (default_cpp_pda retrained on furnished rooms,
+// docs/FURNISHED_ROOMS.md: 0.467, p90 0.744.) The scan keeps the nearest point per bearing, so it
+// inherits the depth's underestimates. Bounds: pooled median relative error < 0.50, p90 < 1.0, returns
+// in >= 90 % of the truth's bins.
 TEST(ObstacleScanModel, ShippedModelScanErrorIsReported) {
   const std::string model = std::string(PADEPTH_SOURCE_DIR) + "/models/default_cpp_pda.pt";
   pad::DepthPredictor predictor(model);
@@ -53,7 +54,7 @@ TEST(ObstacleScanModel, ShippedModelScanErrorIsReported) {
   std::vector<double> rel_all, abs_all;
   int truth_bins = 0, found_bins = 0;
   int view = 0;
-  for (int scene_id : {0, 1, 2}) {
+  for (int scene_id = 0; scene_id < 12; ++scene_id) {
     const pad::Scene scene = pad::makeScene(18, scene_id);
     for (double pitch_deg : {90.0, 80.0}) {
       Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
@@ -90,11 +91,12 @@ TEST(ObstacleScanModel, ShippedModelScanErrorIsReported) {
   }
   std::sort(rel_all.begin(), rel_all.end());
   std::sort(abs_all.begin(), abs_all.end());
-  const double median = rel_all[rel_all.size() / 2];
+  const double median = rel_all[rel_all.size() / 2], p90 = rel_all[rel_all.size() * 9 / 10];
   std::printf("[ model scan ] pooled: median relative range error %.3f, p90 %.3f; median absolute error %.3f m, "
               "p90 %.3f m; returns in %.3f of truth bins\n",
-              median, rel_all[rel_all.size() * 9 / 10], abs_all[abs_all.size() / 2], abs_all[abs_all.size() * 9 / 10],
+              median, p90, abs_all[abs_all.size() / 2], abs_all[abs_all.size() * 9 / 10],
               static_cast<double>(found_bins) / truth_bins);
-  EXPECT_LT(median, 0.45);
+  EXPECT_LT(median, 0.50);
+  EXPECT_LT(p90, 1.0);
   EXPECT_GE(static_cast<double>(found_bins) / truth_bins, 0.90);
 }
