@@ -57,6 +57,27 @@ source "$ROOT/scripts/build_paths.sh"
 export BUILD_DIR DEVEL_DIR  # scripts/build.sh reads them
 fi
 
+# The tests and every program they start make their scratch files under one fresh folder (TMPDIR), so
+# that a run leaves nothing in the system's temp folder and a test that does not clean up is named
+# (test/common/scratch_dir.h removes the tests' folders; PADEPTH_KEEP_TEST_FILES=1 keeps them, and
+# the check with them).
+scratch_begin() {
+  TEST_TMP="$1"
+  rm -rf "$TEST_TMP" && mkdir -p "$TEST_TMP" || { echo "run_tests: cannot make $TEST_TMP" >&2; return 1; }
+  export TMPDIR="$TEST_TMP"
+}
+scratch_check() {
+  [ -n "${PADEPTH_KEEP_TEST_FILES:-}" ] && return 0
+  local left
+  left=$(find "$TEST_TMP" -mindepth 1 -maxdepth 1 -printf '%f\n' | sort | head -n 20)
+  if [ -n "$left" ]; then
+    echo "run_tests: the tests left these in $TEST_TMP; each test must remove its scratch files:" >&2
+    echo "$left" | sed 's/^/  /' >&2
+    return 1
+  fi
+  rm -rf "$TEST_TMP"
+}
+
 # Sanitizer runs: build the named gtest suites in their own folder, run them one by one. A finding
 # exits with status 86, which no test expects from padepth, so a report inside a padepth run that a
 # test makes fails that test too.
@@ -78,6 +99,7 @@ run_sanitized() {
   # shellcheck disable=SC1091
   set +u; source "$DEVEL_DIR/setup.bash"; set -u
   rm -rf "$BUILD_DIR/test_results"; mkdir -p "$BUILD_DIR/test_results"
+  scratch_begin "$BUILD_DIR/test_tmp" || return 1
   local sup="$ROOT/test/sanitizers"
   export ASAN_OPTIONS="exitcode=86:halt_on_error=1:detect_leaks=1:strict_string_checks=1:check_initialization_order=1:suppressions=$sup/asan.supp"
   export LSAN_OPTIONS="suppressions=$sup/lsan.supp:print_suppressions=0"
@@ -89,6 +111,7 @@ run_sanitized() {
       echo "run_tests: $s FAILED under $flags" >&2; failed=1
     fi
   done
+  scratch_check || failed=1
   t2=$(date +%s)
   echo "run_tests: $flags: build $((t1 - t0)) s, tests $((t2 - t1)) s, total $((t2 - t0)) s"
   /usr/bin/python3 "$ROOT/scripts/count_test_results.py" "$BUILD_DIR/test_results" || failed=1
@@ -121,8 +144,11 @@ rm -rf "$WS/build/test_results"
 # Compile the test executables in parallel, then run them one at a time (rostests share a port).
 cmake --build "$WS/build" --target tests -j "$JOBS"
 echo "run_tests: workspace built in $(( $(date +%s) - start )) s"
+scratch_begin "$WS/build/test_tmp" || exit 1
 cmake --build "$WS/build" --target run_tests -- -j1
 build_rc=$?
+scratch_check
+scratch_rc=$?
 catkin_test_results --verbose "$WS/build/test_results" > "$WS/build/test_summary.txt" 2>&1
 verdict=$?
 tail -n 30 "$WS/build/test_summary.txt"
@@ -130,5 +156,5 @@ tail -n 30 "$WS/build/test_summary.txt"
 count_rc=$?
 echo "run_tests: $(( $(date +%s) - start )) s in all"
 if [ "$build_rc" -ne 0 ]; then echo "run_tests: building or running the tests failed (exit $build_rc; see above)" >&2; exit 1; fi
-if [ "$verdict" -ne 0 ] || [ "$count_rc" -ne 0 ]; then exit 1; fi
+if [ "$verdict" -ne 0 ] || [ "$count_rc" -ne 0 ] || [ "$scratch_rc" -ne 0 ]; then exit 1; fi
 exit 0

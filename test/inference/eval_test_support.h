@@ -22,6 +22,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
+#include "../common/scratch_dir.h"
 #include "../common/shell_command.h"
 #include "pose_aware_depth/core/geometry/camera_model.h"
 #include "pose_aware_depth/core/geometry/camera_pose.h"
@@ -34,26 +35,11 @@ namespace eval_test {
 
 namespace fs = std::filesystem;
 
-/// Removes the scratch folder at exit unless PADEPTH_KEEP_TEST_FILES is set (to look at the models,
-/// dataset, JSON, reports and figures of a failed run).
-struct ScratchCleaner {
-  std::string dir;
-  ~ScratchCleaner() {
-    if (dir.empty() || std::getenv("PADEPTH_KEEP_TEST_FILES") != nullptr) return;
-    std::error_code ec;
-    fs::remove_all(dir, ec);
-  }
-};
-
-/// The process's scratch folder under the system temp dir.
+/// The process's scratch folder under the system temp dir, removed when the process ends unless
+/// PADEPTH_KEEP_TEST_FILES is set (to look at the models, dataset, JSON, reports and figures of a failed
+/// run; ../common/scratch_dir.h).
 inline const std::string& scratchDir() {
-  static const std::string dir = [] {
-    const fs::path p = fs::temp_directory_path() / ("padepth_eval_test_" + std::to_string(::getpid()));
-    fs::remove_all(p);
-    fs::create_directories(p);
-    return p.string();
-  }();
-  static ScratchCleaner cleaner{dir};
+  static const std::string dir = test_scratch::scratchDir("eval_test");
   return dir;
 }
 

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "../common/scratch_dir.h"
 #include "../common/shell_command.h"
 #include "pose_aware_depth/core/data/dataset_io.h"
 #include "pose_aware_depth/core/base/error.h"
@@ -37,8 +38,7 @@ const std::string kShippedVanilla = std::string(PADEPTH_SOURCE_DIR) + "/models/d
 class FineTuneTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    char templ[] = "/tmp/padepth_test_finetune_XXXXXX";
-    root_ = mkdtemp(templ);
+    root_ = test_scratch::scratchDir("test_finetune");
     data_ = root_ + "/data";
     PosePreset preset = posePreset("scannet");
     preset.frames_per_scene = 12;

@@ -15,6 +15,7 @@
 
 #include <gtest/gtest.h>
 
+#include "../common/scratch_dir.h"
 #include "../common/shell_command.h"
 #include "rostest_support.h"
 
@@ -44,9 +45,7 @@ TEST(NodeletBagLoop, KeepsPublishingAcrossLoopPoints) {
   ros::NodeHandle nh, pnh("~");
   bool clock = false;
   pnh.param("clock", clock, false);
-  char tmpl[] = "/tmp/padepth_bag_loop_XXXXXX";
-  ASSERT_NE(mkdtemp(tmpl), nullptr);
-  const std::string dir = tmpl;
+  const std::string dir = pose_aware_depth::test_scratch::scratchDir("bag_loop");
   const std::string bag = dir + "/loop.bag";
   const test_shell::CommandResult made = test_shell::runCommand(
       std::string(PADEPTH_EXE) + " synth-bag --seconds 2 --rate 10 --width 64 --height 48 --seed 3 --threads 1 --quiet --out " +

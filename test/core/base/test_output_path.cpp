@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include "../../common/scratch_dir.h"
 #include "pose_aware_depth/core/base/error.h"
 #include "pose_aware_depth/core/base/output_path.h"
 #include "pose_aware_depth/core/base/staging_folder.h"
@@ -24,10 +25,7 @@ namespace fs = std::filesystem;
 namespace {
 
 std::string scratch(const std::string& tag) {
-  const fs::path p = fs::temp_directory_path() / ("padepth_output_" + tag + "_" + std::to_string(::getpid()));
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p.string();
+  return pad::test_scratch::scratchDir("output_" + tag);
 }
 
 void writeText(const std::string& path, const std::string& text) { std::ofstream(path, std::ios::binary) << text; }

@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include "../../common/scratch_dir.h"
 #include "pose_aware_depth/core/data/dataset_io.h"
 
 namespace pad = pose_aware_depth;
@@ -18,7 +19,8 @@ namespace fs = std::filesystem;
 namespace {
 
 std::string tempPath(const std::string& tag) {
-  return (fs::temp_directory_path() / ("padepth_synth_" + tag + "_" + std::to_string(::getpid()))).string();
+  static const std::string dir = pad::test_scratch::scratchDir("synth_cli");
+  return dir + "/" + tag;
 }
 
 /// Runs padepth with arguments; returns the exit code, output in *log.

@@ -13,6 +13,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "../../common/scratch_dir.h"
 #include "pose_aware_depth/core/evaluation/breakdown_plot.h"
 #include "pose_aware_depth/core/evaluation/depth_metrics.h"
 #include "pose_aware_depth/core/base/error.h"
@@ -40,8 +41,7 @@ BreakdownPlotData pitchFixture() {
 }
 
 std::string tempPath(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("padepth_plot_test_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
+  static const fs::path dir = test_scratch::scratchDir("plot_test");
   return (dir / name).string();
 }
 

@@ -14,6 +14,7 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
+#include "../../common/scratch_dir.h"
 #include "pose_aware_depth/core/furniture/asset_library.h"
 
 namespace pose_aware_depth {
@@ -21,12 +22,8 @@ namespace furniture_test {
 
 namespace fs = std::filesystem;
 
-inline std::string scratch(const std::string& tag) {
-  const fs::path p = fs::temp_directory_path() / ("padepth_furniture_" + tag + "_" + std::to_string(::getpid()));
-  fs::remove_all(p);
-  fs::create_directories(p);
-  return p.string();
-}
+/// An empty scratch folder, removed when the test process ends (../../common/scratch_dir.h).
+inline std::string scratch(const std::string& tag) { return test_scratch::scratchDir("furniture_" + tag); }
 
 /// Writes a zip with these members (name -> bytes).
 inline void writeZip(const std::string& path, const std::map<std::string, std::string>& members) {

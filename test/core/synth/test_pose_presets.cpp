@@ -14,6 +14,7 @@
 
 #include <gtest/gtest.h>
 
+#include "../../common/scratch_dir.h"
 #include "pose_aware_depth/core/base/error.h"
 #include "pose_aware_depth/core/synth/pose_pool_io.h"
 #include "pose_aware_depth/core/synth/pose_presets.h"
@@ -80,7 +81,8 @@ void expectAllFree(const std::string& preset_name) {
 }
 
 std::string tempPath(const std::string& name) {
-  return (testing::TempDir().empty() ? std::string("/tmp/") : testing::TempDir()) + "padepth_poses_" + name;
+  static const std::string dir = pad::test_scratch::scratchDir("poses");
+  return dir + "/" + name;
 }
 
 void writeText(const std::string& path, const std::string& text) {

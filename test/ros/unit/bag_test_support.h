@@ -11,6 +11,7 @@
 #include <memory>
 #include <string>
 
+#include "../../common/scratch_dir.h"
 #include "pose_aware_depth/ros/sequence_bag.h"
 
 namespace pose_aware_depth {
@@ -38,27 +39,11 @@ inline CommandResult runCommand(const std::string& cmd) {
 inline std::string padepth() { return std::string("PATH=/usr/bin:$PATH ") + PADEPTH_EXE; }
 inline std::string testModel(const std::string& name) { return std::string(PADEPTH_TEST_MODEL_DIR) + "/" + name; }
 
-inline std::string scratchPath() {
-  return (fs::temp_directory_path() / ("padepth_bag_tests_" + std::to_string(::getpid()))).string();
-}
-
+/// The process's scratch folder, removed when the process ends (../../common/scratch_dir.h).
 inline const std::string& scratchDir() {
-  static const std::string dir = [] {
-    fs::create_directories(scratchPath());
-    return scratchPath();
-  }();
+  static const std::string dir = test_scratch::scratchDir("bag_tests");
   return dir;
 }
-
-/// Removes the scratch folder when the test process ends (set PADEPTH_KEEP_TEST_FILES=1 to keep it).
-struct ScratchCleaner {
-  ~ScratchCleaner() {
-    if (std::getenv("PADEPTH_KEEP_TEST_FILES")) return;
-    std::error_code ec;
-    fs::remove_all(scratchPath(), ec);
-  }
-};
-inline ScratchCleaner scratch_cleaner;
 
 /// The bag all tests read: 3 s of the hand-held (scannet) trajectory at 15 Hz, 160x120, seed 7, with
 /// the same frames as a dataset folder. Generated once per process (about a second).
