@@ -145,7 +145,8 @@ TEST(Confidence, RanksPixelsByErrorAndMinConfidenceBlanksToNaN) {
 // pooling over time so that each frame stands on its own fit). The same pixels are ranked by the
 // confidence with the factor (the pipeline's) and without it (align_support_full 0).
 // Measured (models/default_cpp_pda.pt, 288 frames, 5.03 M pixels with ground truth in [1, 10] m):
-// 0.614 with the factor, 0.563 without; the factor at full support 0.1 / 0.3: 0.613 / 0.612; with
+// 0.615 with the factor, 0.567 without (63 frames corrected by the floor_scale guard). With the guard's
+// earlier 5 % support minimum: 0.614 and 0.563; the factor at full support 0.1 / 0.3: 0.613 / 0.612; with
 // align_floor 0 (a frame without floor support blanked whole): 0.618. Only on the frames whose scale
 // came from the floor (fitted or held; the others keep the confidence without it): 0.566. The
 // default_cpp_pda retrained on both room kinds (docs/FURNISHED_ROOMS.md): 0.570 with, 0.541 without.

@@ -39,8 +39,8 @@ std::vector<double> absRel(const std::string& bag, const std::string& align) {
 }
 
 // The `robot` preset's run (camera 0.45 m up, level), seed 2, 20 s at 10 Hz, as in the docs' table.
-// Measured: unaligned 0.316 (shipped) and 0.613 (x1.3); floor_scale with median pooling at 5 s 0.252
-// and 0.252. Bounds: the shifted model within 3 % of the shipped one under floor_scale, and within the
+// Measured: unaligned 0.316 (shipped) and 0.613 (x1.3); floor_scale with median pooling at 5 s 0.250
+// and 0.250. Bounds: the shifted model within 3 % of the shipped one under floor_scale, and within the
 // issue's 5 % of the shipped one unaligned (here it is better), and floor_scale at least a third
 // below the shifted model's own scale.
 TEST(FloorScaleSequence, RobotRunTakesTheFloorsScale) {

@@ -11,7 +11,8 @@
 // the floor, not a camera change). Defaults measured on generated sets with the shipped models
 // (docs/FLOOR_ALIGNMENT.md): the shipped models predict the floor 7-24 % nearer than it is while the
 // rest of their depth is unbiased, so a per-frame floor scale adds error; only the strongest fits
-// (about a third of the frames) are allowed to correct.
+// (a tenth to a third of the frames) are allowed to correct. A 5 % support minimum cost the shipped
+// default_cpp_pda 2.7 % on its own recipe's Natural test set; 8 % costs 0.8 %.
 //
 // Core only (std).
 #include <string>
@@ -23,7 +24,7 @@ namespace pose_aware_depth {
 struct FloorScaleGuard {
   double min_scale = 0.5;               ///< correction factors outside [min, max] are not applied
   double max_scale = 2.0;
-  double min_support_fraction = 0.05;   ///< supporting pixels / pixels of the prediction
+  double min_support_fraction = 0.08;   ///< supporting pixels / pixels of the prediction
   double max_residual_rel = 0.05;       ///< RMS of ln(aligned / floor depth) over the support
 };
 
