@@ -149,7 +149,8 @@ TEST(Confidence, RanksPixelsByErrorAndMinConfidenceBlanksToNaN) {
 // earlier 5 % support minimum: 0.614 and 0.563; the factor at full support 0.1 / 0.3: 0.613 / 0.612; with
 // align_floor 0 (a frame without floor support blanked whole): 0.618. Only on the frames whose scale
 // came from the floor (fitted or held; the others keep the confidence without it): 0.566. The
-// default_cpp_pda retrained on both room kinds (docs/FURNISHED_ROOMS.md): 0.570 with, 0.541 without.
+// default_cpp_pda retrained on both room kinds (docs/FURNISHED_ROOMS.md): 0.583 with, 0.554 without (95
+// frames corrected; with the 5 % minimum 0.570 and 0.541).
 // Bounds: with > without + 0.02.
 TEST(Confidence, AlignmentFactorRanksFramesByTheirFloorSupport) {
   std::vector<std::pair<float, bool>> with, without;
