@@ -22,6 +22,7 @@ align: auto                 # auto (floor for relative models, none for metric) 
 align_smoothing_s: 1.0      # s; time constant of the alignment's pooling over time (0: none)
 align_pooling: lowpass      # lowpass | median (a robust estimate over the last 3 align_smoothing_s)
 align_ceiling_height: 0.0   # m; real ceiling height for the alignment; <= 0: floor only
+floor_scale_min_support: 0.08 # align floor_scale: share of the image a floor fit needs before it is applied
 pose_check: false           # self-check of the pose prior against the predicted floor (~pose_check);
                             # off: the shipped demonstrator models' floors are too coarse for it
 pose_check_window_s: 1.5    # s of image stamps the check's medians cover

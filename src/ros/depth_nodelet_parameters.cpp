@@ -8,6 +8,7 @@
 
 #include "pose_aware_depth/DepthNodeletConfig.h"
 #include "pose_aware_depth/core/base/error.h"
+#include "pose_aware_depth/core/floor/floor_scale_guard.h"
 
 namespace pose_aware_depth {
 
@@ -43,6 +44,8 @@ bool DepthNodelet::readParameters(FramePipelineConfig* c) {
   pnh.param("align_smoothing_s", c->align_smoothing_s, 1.0);
   pnh.param<std::string>("align_pooling", c->align_pooling, c->align_pooling);
   pnh.param("align_ceiling_height", c->align_ceiling_m, 0.0);
+  pnh.param("floor_scale_min_support", c->floor_scale_guard.min_support_fraction,
+            c->floor_scale_guard.min_support_fraction);
   pnh.param("min_confidence", c->min_confidence, 0.0);
   pnh.param("confidence_flip", c->confidence_flip, false);
   pnh.param("confidence_front_scale", c->confidence.front_scale, c->confidence.front_scale);
@@ -92,6 +95,7 @@ bool DepthNodelet::readParameters(FramePipelineConfig* c) {
       throw InputError("confidence_align_support " + std::to_string(c->confidence.align_support_full) +
                        " must be in [0, 1] (a share of the image; 0 = that factor off)");
     }
+    validateFloorScaleMinSupport(c->floor_scale_guard.min_support_fraction, "floor_scale_min_support");
     if (queue_size_ < 1 || imu_queue_size_ < 1) throw InputError("queue_size and imu_queue_size must be >= 1");
     const std::string outputs_problem = outputs_.readParameters(pnh);
     if (!outputs_problem.empty()) throw InputError(outputs_problem);

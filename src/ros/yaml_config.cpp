@@ -141,7 +141,8 @@ void applyPipelineParameters(const std::map<std::string, YamlValue>& values, con
                                       "max_pose_age", "on_stale_pose", "output_resolution", "imu_use_orientation",
                                       "imu_time_constant", "imu_accel_gate_sigma", "imu_gravity", "imu_history",
                                       "imu_max_gap", "pose_model_path", "model_path", "tf_timeout", "imu_wait",
-                                      "align", "align_smoothing_s", "align_pooling", "align_ceiling_height", "device"};
+                                      "align", "align_smoothing_s", "align_pooling", "align_ceiling_height",
+                                      "floor_scale_min_support", "device"};
   for (const auto& kv : values) {
     bool used = false;
     for (const char* k : kUsed) used = used || kv.first == k;
@@ -192,6 +193,7 @@ void applyPipelineParameters(const std::map<std::string, YamlValue>& values, con
   number("align_smoothing_s", &c->align_smoothing_s);
   text("align_pooling", &c->align_pooling);
   number("align_ceiling_height", &c->align_ceiling_m);
+  number("floor_scale_min_support", &c->floor_scale_guard.min_support_fraction);
 }
 
 }  // namespace pose_aware_depth

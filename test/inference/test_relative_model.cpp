@@ -436,12 +436,13 @@ TEST(ModelOutputKinds, FloorScaleIsForMetricModels) {
   int applied = verdicts.value("applied", 0), total = 0;
   for (const auto& kv : verdicts.items()) total += kv.value().get<int>();
   EXPECT_EQ(total, 36);
-  // Measured on these 36 frames (the model is deterministic): AbsRel 0.3493 against 0.3542 unaligned
-  // (-1.4 %), the correction applied on 3 frames (28 fits refused, 4 weak, 1 out of range). The target:
-  // not worse than unaligned by more than 2 %; margins: 0.005 on AbsRel, 2 frames.
-  EXPECT_NEAR(a, 0.3493, 0.005);
+  // Measured on these 36 frames (the model is deterministic): AbsRel 0.3540 against 0.3542 unaligned
+  // (-0.1 %), the correction applied on 1 frame (28 fits refused, 7 weak; with the guard's earlier 5 %
+  // minimum 0.3493 on 3 frames). The target: not worse than unaligned by more than 2 %; margins: 0.005
+  // on AbsRel, 2 frames.
+  EXPECT_NEAR(a, 0.3540, 0.005);
   EXPECT_LE(a, 1.02 * un);
-  EXPECT_NEAR(applied, 3, 2);
+  EXPECT_NEAR(applied, 1, 2);
   // The model's own floor against the rest of its view (docs/FLOOR_ALIGNMENT.md, diagnosis point 2).
   ASSERT_TRUE(fs["alignment"]["diagnostics"].contains("median_model_log_error"));
   for (const json& fr : fs["frames"]) {
@@ -452,6 +453,33 @@ TEST(ModelOutputKinds, FloorScaleIsForMetricModels) {
       EXPECT_TRUE(d.contains("floor_scale_reason")) << d.dump();
     }
   }
+}
+
+// --floor-scale-min-support sets the guard's share of the image: at 1 (the whole image) no fit is strong
+// enough and every frame keeps the model's own scale; outside [0, 1], or without --align floor_scale,
+// it is a usage error that names the flag.
+TEST(ModelOutputKinds, FloorScaleMinSupportSetsTheGuard) {
+  const UniformSet& u = uniformSet();
+  const std::string model = kSource + "/models/default_vanilla.pt";
+  const std::string base = "eval --model " + quote(model) + " --data " + quote(u.data) + " --list " + quote(u.list) +
+                           " --threads 1 --quiet --json " + quote(scratch("fs_min.json"));
+  eval_test::CommandResult r = runPadepth(base + " --align floor_scale --floor-scale-min-support 1.5");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("--floor-scale-min-support 1.5 must be in [0, 1]"), std::string::npos) << r.output;
+  r = runPadepth(base + " --floor-scale-min-support 0.2");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("tunes --align floor_scale"), std::string::npos) << r.output;
+  const json all = evalOn(model, "fs_all.json", "--align floor_scale --floor-scale-min-support 1");
+  EXPECT_DOUBLE_EQ(all["alignment"]["guard"]["min_support_fraction"].get<double>(), 1.0);
+  EXPECT_EQ(all["alignment"]["diagnostics"]["floor_scale"].value("applied", 0), 0);
+  EXPECT_DOUBLE_EQ(all["metrics"]["pooled"]["abs_rel"].get<double>(),
+                   all["unaligned"]["metrics"]["pooled"]["abs_rel"].get<double>());
+  const json zero = evalOn(model, "fs_zero.json", "--align floor_scale --floor-scale-min-support 0");
+  const json def = evalOn(model, "fs_default.json", "--align floor_scale");
+  EXPECT_DOUBLE_EQ(def["alignment"]["guard"]["min_support_fraction"].get<double>(), 0.08);
+  // A lower minimum lets at least as many fits through.
+  EXPECT_GE(zero["alignment"]["diagnostics"]["floor_scale"].value("applied", 0),
+            def["alignment"]["diagnostics"]["floor_scale"].value("applied", 0));
 }
 
 }  // namespace

@@ -35,6 +35,7 @@ TEST(NodeletModelError, BadModelsReportErrorAndTheManagerKeepsWorking) {
       {"cam_bad_param", "tiny_cpp.pt", "pose_source 'gps' is not one of imu, tf, fixed, predicted"},
       {"cam_bad_param_rate", "tiny_cpp.pt", "max_output_rate -1.000000 Hz must be finite and >= 0"},
       {"cam_bad_param_conf", "tiny_cpp.pt", "confidence_align_support 1.500000 must be in [0, 1]"},
+      {"cam_bad_param_fs", "tiny_cpp.pt", "floor_scale_min_support -0.1 must be in [0, 1]"},
   };
   std::vector<image_transport::CameraPublisher> inputs;
   std::vector<std::unique_ptr<OutputCollector>> outputs;

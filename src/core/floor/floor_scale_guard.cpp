@@ -18,10 +18,19 @@ const char* floorScaleVerdictName(FloorScaleVerdict v) {
   return "?";
 }
 
+void validateFloorScaleMinSupport(double fraction, const std::string& name) {
+  if (!(fraction >= 0.0 && fraction <= 1.0)) {
+    std::ostringstream o;
+    o << name << " " << fraction << " must be in [0, 1]: the share of the image that must support a floor fit "
+      << "before floor_scale applies it (0.08 = 8 %, the default)";
+    throw InputError(o.str());
+  }
+}
+
 FloorScaleDecision decideFloorScale(const FloorAlignmentResult& fit, int pixels, const FloorScaleGuard& g) {
   if (!(g.min_scale > 0 && g.max_scale >= g.min_scale && std::isfinite(g.max_scale) &&
-        g.min_support_fraction >= 0 && g.max_residual_rel >= 0)) {
-    throw InputError("floor_scale guard: need 0 < min_scale <= max_scale (finite), min_support_fraction >= 0 "
+        g.min_support_fraction >= 0 && g.min_support_fraction <= 1 && g.max_residual_rel >= 0)) {
+    throw InputError("floor_scale guard: need 0 < min_scale <= max_scale (finite), 0 <= min_support_fraction <= 1 "
                      "and max_residual_rel >= 0");
   }
   FloorScaleDecision d;

@@ -109,6 +109,10 @@ int runEval(const std::vector<std::string>& args) {
       .option("floor-plane-tolerance", "T",
               "floor modes: relative tolerance of the plane test on the prediction's gradient; 0 turns it off",
               "0.7")
+      .option("floor-scale-min-support", "F",
+              "--align floor_scale: share of the image that must support a floor fit before its scale is applied "
+              "(floor_scale_guard.h)",
+              "0.08")
       .option("threads", "N", "LibTorch intra-op threads (0: one per core)", "0")
       .option("device", "cpu|cuda|cuda:N", "where the model runs (CUDA needs a CUDA LibTorch, see docs/DISTRIBUTED.md)", "cpu")
       .option("batch", "N", "frames per forward pass", "8")
@@ -188,6 +192,15 @@ int runEval(const std::vector<std::string>& args) {
   if (!(run.floor.gradient_tolerance >= 0)) throw cli::UsageError("--floor-plane-tolerance must be >= 0 (0: off)");
   if ((p.isSet("floor-band") || p.isSet("floor-plane-tolerance")) && !isFloorAlignment(run.align)) {
     throw cli::UsageError("--floor-band and --floor-plane-tolerance tune --align floor or floor_scale; add one");
+  }
+  run.floor_scale_guard.min_support_fraction = p.num("floor-scale-min-support");
+  try {
+    validateFloorScaleMinSupport(run.floor_scale_guard.min_support_fraction, "--floor-scale-min-support");
+  } catch (const InputError& e) {
+    throw cli::UsageError(e.what());
+  }
+  if (p.isSet("floor-scale-min-support") && run.align != EvalAlignment::kFloorScale) {
+    throw cli::UsageError("--floor-scale-min-support tunes --align floor_scale; add it");
   }
   run.batch = p.integer("batch");
   if (p.isSet("depth-range")) {

@@ -13,6 +13,7 @@
 #include "cli.h"
 #include "pose_aware_depth/core/outputs/depth_normalisation.h"
 #include "pose_aware_depth/core/base/error.h"
+#include "pose_aware_depth/core/floor/floor_scale_guard.h"
 #include "pose_aware_depth/inference/depth_predictor.h"
 #include "pose_aware_depth/ros/bag_eval.h"
 #include "pose_aware_depth/ros/bag_output.h"
@@ -60,6 +61,9 @@ int runBagEval(const std::vector<std::string>& raw_args) {
            "models[i].metrics are the aligned figures and models[i].unaligned.metrics the same frames without "
            "alignment (default: the config's align, else auto)");
   p.option("align-smoothing-s", "S", "time constant of the alignment's pooling, s (default: the config's, else 1)");
+  p.option("floor-scale-min-support", "F",
+           "align floor_scale: share of the image that must support a floor fit before its scale is applied "
+           "(default: the config's floor_scale_min_support, else 0.08)");
   p.option("align-pooling", "lowpass|median",
            "pooling of the per-frame fits over time (core/floor/alignment_filter.h; default: the config's, else "
            "lowpass)");
@@ -128,6 +132,14 @@ int runBagEval(const std::vector<std::string>& raw_args) {
       parseAlignmentPooling(c.align_pooling);
     } catch (const InputError& e) {
       throw cli::UsageError(std::string("--align-pooling: ") + e.what());
+    }
+  }
+  if (p.isSet("floor-scale-min-support")) {
+    c.floor_scale_guard.min_support_fraction = p.num("floor-scale-min-support");
+    try {
+      validateFloorScaleMinSupport(c.floor_scale_guard.min_support_fraction, "--floor-scale-min-support");
+    } catch (const InputError& e) {
+      throw cli::UsageError(e.what());
     }
   }
   if (p.isSet("align-smoothing-s")) {

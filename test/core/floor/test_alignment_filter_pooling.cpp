@@ -2,7 +2,9 @@
 // to a minority of outlier frames that move the low-pass, a step followed once it holds half the
 // window; and the guard of the metric models' floor scale (floor_scale_guard.h).
 #include <cmath>
+#include <limits>
 #include <random>
+#include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -96,4 +98,19 @@ TEST(FloorScaleGuard, AppliesOnlyStrongFitsAndSaysWhy) {
   bad.min_scale = 2.0;
   bad.max_scale = 1.0;
   EXPECT_THROW(pad::decideFloorScale(fit, pixels, bad), pad::InputError);
+  bad = pad::FloorScaleGuard{};
+  bad.min_support_fraction = 1.5;
+  EXPECT_THROW(pad::decideFloorScale(fit, pixels, bad), pad::InputError);
+  // The user's knob (nodelet floor_scale_min_support, --floor-scale-min-support): [0, 1], named when wrong.
+  EXPECT_NO_THROW(pad::validateFloorScaleMinSupport(0.0, "floor_scale_min_support"));
+  EXPECT_NO_THROW(pad::validateFloorScaleMinSupport(1.0, "floor_scale_min_support"));
+  for (const double v : {-0.01, 1.01, std::numeric_limits<double>::quiet_NaN()}) {
+    try {
+      pad::validateFloorScaleMinSupport(v, "--floor-scale-min-support");
+      ADD_FAILURE() << v << " accepted";
+    } catch (const pad::InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("--floor-scale-min-support"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("[0, 1]"), std::string::npos) << e.what();
+    }
+  }
 }

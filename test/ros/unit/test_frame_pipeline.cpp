@@ -718,5 +718,38 @@ TEST(FramePipelineAlign, FloorScaleCorrectsStrongFitsOnlyAndOnlyMetricModels) {
   }
 }
 
+// floor_scale_min_support: the guard's share of the image that must support a fit. The fit at 1.3 x the
+// height above is applied at the default 8 %; at 100 % no fit is strong enough and the model's own scale
+// is kept, saying why; outside [0, 1] the pipeline refuses to start, naming the parameter.
+TEST(FramePipelineAlign, FloorScaleMinSupportSetsTheGuard) {
+  FramePipelineConfig c = configFor("floor_metric.pt", PoseSourceKind::kFixed);
+  c.pose.fixed.pitch = 70 * kDeg;
+  c.pose.fixed.roll = 0.0;
+  c.pose.fixed.height = 1.2 * 1.3;
+  c.align = "floor_scale";
+  c.floor_scale_guard.min_support_fraction = 1.0;
+  FramePipeline pipe(c);
+  FrameInput in;
+  in.rgb = cv::Mat(48, 64, CV_8UC3, cv::Scalar(90, 90, 90));
+  in.intrinsics = CameraIntrinsics::centred(64, 48, 50.0);
+  in.frame_id = test::kOptical;
+  in.stamp = kT0;
+  const FrameResult r = pipe.process(in, nullptr, false);
+  EXPECT_EQ(r.outcome, FrameOutcome::kDepth);
+  EXPECT_EQ(r.align.floor_scale, "weak_support") << r.align.reason;
+  EXPECT_DOUBLE_EQ(r.align.scale, 1.0);
+  EXPECT_NE(r.align.reason.find("need 100 %"), std::string::npos) << r.align.reason;
+  for (const double bad : {-0.1, 1.5, std::numeric_limits<double>::quiet_NaN()}) {
+    c.floor_scale_guard.min_support_fraction = bad;
+    try {
+      FramePipeline p(c);
+      ADD_FAILURE() << "floor_scale_min_support " << bad << " was accepted";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("floor_scale_min_support"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("must be in [0, 1]"), std::string::npos) << e.what();
+    }
+  }
+}
+
 }  // namespace
 }  // namespace pose_aware_depth

@@ -24,7 +24,9 @@ namespace pose_aware_depth {
 struct FloorScaleGuard {
   double min_scale = 0.5;               ///< correction factors outside [min, max] are not applied
   double max_scale = 2.0;
-  double min_support_fraction = 0.08;   ///< supporting pixels / pixels of the prediction
+  /// supporting pixels / pixels of the prediction; the user's knob (nodelet floor_scale_min_support,
+  /// padepth eval / bag-eval --floor-scale-min-support): the best value depends on model and camera
+  double min_support_fraction = 0.08;
   double max_residual_rel = 0.05;       ///< RMS of ln(aligned / floor depth) over the support
 };
 
@@ -38,6 +40,9 @@ struct FloorScaleDecision {
   DepthAlignment alignment;  ///< the fit's scale when applied, else identity (the model's own scale)
   std::string reason;        ///< why the model's scale was kept (empty when applied)
 };
+
+/// Throws InputError naming `name` (the parameter or flag that set it) unless 0 <= fraction <= 1.
+void validateFloorScaleMinSupport(double fraction, const std::string& name);
 
 /// fit: alignToFloor on the metric model's output (kind metric_depth); pixels: the prediction's pixel
 /// count (rows x cols). Throws InputError for an inconsistent guard (min_scale <= 0, min > max,
