@@ -396,6 +396,11 @@ TEST(BagEval, OracleAlignmentsKeepAnUnalignedCopy) {
                                                           " --align floor_scale --report " + dir + "_fs"));
   EXPECT_EQ(rel.exit_code, 2) << rel.output;
   EXPECT_NE(rel.output.find("metric_depth models only"), std::string::npos) << rel.output;
+  // The floor_scale guard's share of the image: [0, 1], a usage error naming the flag.
+  const CommandResult guard = runCommand(
+      bagEval(s.bag, "--model " + model + " --align floor_scale --floor-scale-min-support 2 --report " + dir + "_g"));
+  EXPECT_EQ(guard.exit_code, 2) << guard.output;
+  EXPECT_NE(guard.output.find("--floor-scale-min-support 2 must be in [0, 1]"), std::string::npos) << guard.output;
   const CommandResult pool = runCommand(bagEval(s.bag, "--model " + model + " --align-pooling mean --report " + dir + "_p"));
   EXPECT_EQ(pool.exit_code, 2) << pool.output;
   EXPECT_NE(pool.output.find("lowpass, median"), std::string::npos) << pool.output;
