@@ -22,7 +22,7 @@ void validateFloorScaleMinSupport(double fraction, const std::string& name) {
   if (!(fraction >= 0.0 && fraction <= 1.0)) {
     std::ostringstream o;
     o << name << " " << fraction << " must be in [0, 1]: the share of the image that must support a floor fit "
-      << "before floor_scale applies it (0.08 = 8 %, the default)";
+      << "before floor_scale applies it (default " << FloorScaleGuard{}.min_support_fraction << ")";
     throw InputError(o.str());
   }
 }

@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -112,7 +113,11 @@ int runEval(const std::vector<std::string>& args) {
       .option("floor-scale-min-support", "F",
               "--align floor_scale: share of the image that must support a floor fit before its scale is applied "
               "(floor_scale_guard.h)",
-              "0.08")
+              [] {
+                std::ostringstream o;
+                o << FloorScaleGuard{}.min_support_fraction;  // the guard's own default, one copy
+                return o.str();
+              }())
       .option("threads", "N", "LibTorch intra-op threads (0: one per core)", "0")
       .option("device", "cpu|cuda|cuda:N", "where the model runs (CUDA needs a CUDA LibTorch, see docs/DISTRIBUTED.md)", "cpu")
       .option("batch", "N", "frames per forward pass", "8")

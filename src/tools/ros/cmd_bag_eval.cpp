@@ -63,7 +63,7 @@ int runBagEval(const std::vector<std::string>& raw_args) {
   p.option("align-smoothing-s", "S", "time constant of the alignment's pooling, s (default: the config's, else 1)");
   p.option("floor-scale-min-support", "F",
            "align floor_scale: share of the image that must support a floor fit before its scale is applied "
-           "(default: the config's floor_scale_min_support, else 0.08)");
+           "(default: the config's floor_scale_min_support, else the guard's default, floor_scale_guard.h)");
   p.option("align-pooling", "lowpass|median",
            "pooling of the per-frame fits over time (core/floor/alignment_filter.h; default: the config's, else "
            "lowpass)");
