@@ -28,7 +28,16 @@ bool DepthNodelet::anyOutputSubscribed() const {
 
 void DepthNodelet::connectCb() {
   std::lock_guard<std::mutex> lock(connect_mutex_);
-  if (!pipeline_) return;  // nothing to compute: never subscribe the inputs
+  if (!pipeline_) {  // nothing to compute: never subscribe the inputs
+    // The load-time message went out before anyone may have listened (rqt_console, a late
+    // rosout subscriber); whoever subscribes an output and gets nothing is told why.
+    const ros::WallTime now = ros::WallTime::now();
+    if (anyOutputSubscribed() && (init_error_said_.isZero() || (now - init_error_said_).toSec() >= warn_period_s_)) {
+      init_error_said_ = now;
+      NODELET_ERROR_STREAM(init_error_ << " -- an output is subscribed, but the nodelet publishes no depth");
+    }
+    return;
+  }
   if (!anyOutputSubscribed()) {
     if (subscribed_) {
       sub_camera_.shutdown();

@@ -52,11 +52,14 @@ TEST(NodeletModelError, BadModelsReportErrorAndTheManagerKeepsWorking) {
     }
     EXPECT_EQ(d.str("model_loaded"), "false");
     EXPECT_EQ(d.str("model_path"), models + "/" + c.model);
-    EXPECT_TRUE(waitUntil([&] { return rosout.count({c.reason, "publishes no depth"}, rosgraph_msgs::Log::ERROR) >= 1; }, 5.0))
-        << rosout.dump();
     // Outputs subscribed, yet the inputs stay unsubscribed: there is nothing to compute.
     inputs.push_back(it.advertiseCamera("/" + c.ns + "/color/image_raw", 5));
     outputs.emplace_back(new OutputCollector(nh, "/" + c.ns));
+    // Logged at load, which may precede this test's /rosout subscription, and again to the new
+    // output subscriber, which cannot.
+    EXPECT_TRUE(waitUntil([&] { return rosout.count({c.reason, "an output is subscribed, but the nodelet publishes no depth"},
+                                                    rosgraph_msgs::Log::ERROR) >= 1; }, 10.0))
+        << rosout.dump();
   }
 
   // An input transport that is not installed: the subscription fails when an output is subscribed;

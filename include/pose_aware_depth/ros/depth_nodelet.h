@@ -124,6 +124,9 @@ class DepthNodelet : public nodelet::Nodelet {
   DepthOutputs outputs_;  // depth/colorized, depth/rgb, depth/obstacles, scan, the level frame
   std::atomic<bool> subscribed_{false};
   std::string subscribe_error_;  // set (under connect_mutex_) when the input transport cannot be loaded
+  /// When the not-running nodelet last repeated init_error_ to a new output subscriber (under
+  /// connect_mutex_). Per instance: a THROTTLE macro would be shared by every nodelet in the manager.
+  ros::WallTime init_error_said_;
 
   // Declared after pipeline_: destroyed (and so stops calling reconfigureCb) before it.
   boost::recursive_mutex reconfigure_mutex_;  // dynamic_reconfigure::Server takes a boost mutex
