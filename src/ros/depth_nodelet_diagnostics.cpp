@@ -87,7 +87,7 @@ void DepthNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
     stat.add("align_fit", s.align.fit);
     if (!s.align.floor_scale.empty()) stat.add("align_floor_scale", s.align.floor_scale);
     if (pipeline_->align() == "floor_scale") {
-      stat.add("floor_scale_min_support", pipeline_->config().floor_scale_guard.min_support_fraction);
+      stat.add("floor_scale_min_support", pipeline_->floorScaleMinSupport());
     }
     stat.add("align_scale", s.align.scale);
     stat.add("align_shift", s.align.shift);

@@ -146,6 +146,12 @@ void DepthNodelet::reconfigureCb(DepthNodeletConfig& c, uint32_t /*level*/) {
     NODELET_WARN_STREAM("dynamic_reconfigure: " << e.what() << "; min_confidence keeps its value");
     c.min_confidence = pipeline_->minConfidence();
   }
+  try {
+    pipeline_->setFloorScaleMinSupport(c.floor_scale_min_support);
+  } catch (const InputError& e) {
+    NODELET_WARN_STREAM("dynamic_reconfigure: " << e.what() << "; floor_scale_min_support keeps its value");
+    c.floor_scale_min_support = pipeline_->floorScaleMinSupport();
+  }
   if (std::isfinite(c.max_output_rate) && c.max_output_rate >= 0.0) {
     max_output_rate_ = c.max_output_rate;
   } else {
@@ -165,7 +171,8 @@ void DepthNodelet::reconfigureCb(DepthNodeletConfig& c, uint32_t /*level*/) {
                       << c.fixed_height_m << " m; on_stale_pose " << c.on_stale_pose << ", max_pose_age "
                       << c.max_pose_age << " s; max_output_rate " << c.max_output_rate << " Hz"
                       << (c.max_output_rate > 0.0 ? "" : " (unlimited)") << "; align " << c.align
-                      << ", align_smoothing_s " << c.align_smoothing_s << " s, min_confidence " << c.min_confidence);
+                      << ", align_smoothing_s " << c.align_smoothing_s << " s, floor_scale_min_support "
+                      << c.floor_scale_min_support << ", min_confidence " << c.min_confidence);
 }
 
 }  // namespace pose_aware_depth

@@ -69,6 +69,7 @@ FramePipeline::FramePipeline(const FramePipelineConfig& config) : config_(config
                      std::to_string(config_.align_smoothing_s));
   }
   validateFloorScaleMinSupport(config_.floor_scale_guard.min_support_fraction, "floor_scale_min_support");
+  floor_scale_min_support_ = config_.floor_scale_guard.min_support_fraction;
   prior_at_start_ = aligning_;
   align_filter_.reset(
       new AlignmentFilter(config_.align_smoothing_s, 5.0, parseAlignmentPooling(config_.align_pooling)));
@@ -160,8 +161,9 @@ void FramePipeline::alignToPrior(DepthPrediction* pred, const CameraPose& prior,
   bool accepted = fit.ok;
   std::string reason = fit.reason;
   if (floor_scale_) {
-    const FloorScaleDecision d =
-        decideFloorScale(fit, static_cast<int>(pred->model_raw.total()), config_.floor_scale_guard);
+    FloorScaleGuard guard = config_.floor_scale_guard;
+    guard.min_support_fraction = floor_scale_min_support_.load();
+    const FloorScaleDecision d = decideFloorScale(fit, static_cast<int>(pred->model_raw.total()), guard);
     info->floor_scale = floorScaleVerdictName(d.verdict);
     accepted = d.applied;
     reason = d.reason;
@@ -273,6 +275,11 @@ void FramePipeline::setMinConfidence(double min_confidence) {
     throw InputError("min_confidence must be in [0, 1] (0: off), got " + std::to_string(min_confidence));
   }
   min_confidence_ = min_confidence;
+}
+
+void FramePipeline::setFloorScaleMinSupport(double share) {
+  validateFloorScaleMinSupport(share, "floor_scale_min_support");
+  floor_scale_min_support_ = share;
 }
 
 void FramePipeline::addConfidence(const FrameInput& in, const DepthPrediction& pred, const CameraPose* prior,

@@ -288,6 +288,15 @@ TEST_F(NodeletReconfigure, MinConfidenceAndAlignmentChange) {
     const DiagStatus q = diag.get(kNode);
     return q.str("align") == "floor_scale" && !q.str("align_floor_scale").empty();
   }, 30.0)) << diag.get(kNode).message;
+  // The guard's share is live too (its effect on a frame: FramePipelineAlign.FloorScaleMinSupportSetsTheGuard);
+  // outside [0, 1] the server clamps it.
+  ASSERT_TRUE(reconfigure({{{"floor_scale_min_support", 0.5}}, {}}, &now));
+  EXPECT_DOUBLE_EQ(doubleIn(now, "floor_scale_min_support"), 0.5);
+  ASSERT_TRUE(publishUntil([&] { return diag.get(kNode).num("floor_scale_min_support") == 0.5; }, 30.0))
+      << diag.get(kNode).num("floor_scale_min_support");
+  ASSERT_TRUE(reconfigure({{{"floor_scale_min_support", 1.5}}, {}}, &now));
+  EXPECT_DOUBLE_EQ(doubleIn(now, "floor_scale_min_support"), 1.0);
+  ASSERT_TRUE(reconfigure({{{"floor_scale_min_support", 0.08}}, {}}, &now));
   // An unknown mode is refused: the answer is what is in use.
   ASSERT_TRUE(reconfigure({{}, {{"align", "sometimes"}}}, &now));
   EXPECT_EQ(strIn(now, "align"), "floor_scale");

@@ -336,6 +336,10 @@ class FramePipeline {
   std::string align() const;
   void setMinConfidence(double min_confidence);
   double minConfidence() const { return min_confidence_.load(); }
+  /// floor_scale's guard: the share of the image [0, 1] that must support a fit (InputError naming
+  /// floor_scale_min_support otherwise).
+  void setFloorScaleMinSupport(double share);
+  double floorScaleMinSupport() const { return floor_scale_min_support_.load(); }
 
  private:
   void alignToPrior(DepthPrediction* pred, const CameraPose& prior, double stamp_s, FrameAlignmentInfo* info);
@@ -353,6 +357,7 @@ class FramePipeline {
   bool tunables_pending_ = false;
   double align_smoothing_pending_ = -1.0;  // >= 0: a new align_smoothing_s for the next frame
   std::atomic<double> min_confidence_{0.0};
+  std::atomic<double> floor_scale_min_support_{0.0};  // set from config_ at start, then live
   std::unique_ptr<DepthPredictor> predictor_;
   std::unique_ptr<PoseRegressor> regressor_;
   std::unique_ptr<FramePoseSource> pose_;

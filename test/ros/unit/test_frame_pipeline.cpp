@@ -720,7 +720,8 @@ TEST(FramePipelineAlign, FloorScaleCorrectsStrongFitsOnlyAndOnlyMetricModels) {
 
 // floor_scale_min_support: the guard's share of the image that must support a fit. The fit at 1.3 x the
 // height above is applied at the default 8 %; at 100 % no fit is strong enough and the model's own scale
-// is kept, saying why; outside [0, 1] the pipeline refuses to start, naming the parameter.
+// is kept, saying why; outside [0, 1] the pipeline refuses to start, naming the parameter. Changed
+// while running (dynamic_reconfigure), it applies from the next frame; a bad value changes nothing.
 TEST(FramePipelineAlign, FloorScaleMinSupportSetsTheGuard) {
   FramePipelineConfig c = configFor("floor_metric.pt", PoseSourceKind::kFixed);
   c.pose.fixed.pitch = 70 * kDeg;
@@ -739,6 +740,15 @@ TEST(FramePipelineAlign, FloorScaleMinSupportSetsTheGuard) {
   EXPECT_EQ(r.align.floor_scale, "weak_support") << r.align.reason;
   EXPECT_DOUBLE_EQ(r.align.scale, 1.0);
   EXPECT_NE(r.align.reason.find("need 100 %"), std::string::npos) << r.align.reason;
+  pipe.setFloorScaleMinSupport(0.08);
+  in.stamp = kT0 + ros::Duration(0.1);
+  const FrameResult live = pipe.process(in, nullptr, false);
+  EXPECT_EQ(live.align.floor_scale, "applied") << live.align.reason;
+  EXPECT_NEAR(live.align.scale, 1.3, 0.013);
+  for (const double bad : {-0.1, 1.5, std::numeric_limits<double>::quiet_NaN()}) {
+    EXPECT_THROW(pipe.setFloorScaleMinSupport(bad), InputError) << bad;
+  }
+  EXPECT_DOUBLE_EQ(pipe.floorScaleMinSupport(), 0.08);
   for (const double bad : {-0.1, 1.5, std::numeric_limits<double>::quiet_NaN()}) {
     c.floor_scale_guard.min_support_fraction = bad;
     try {
