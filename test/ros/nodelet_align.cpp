@@ -2,7 +2,10 @@
 // outputs 3 x the floor disparity of a camera at pitch 70 deg, height 1.2 m (model intrinsics f 25
 // at 32x24), plus 0.1, with 2 % noise: aligned, 1 / z = (raw - 0.1) / 3, so the floor comes out at
 // h / s and the scale is 1/3.
+#include <algorithm>
 #include <cmath>
+#include <iostream>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -39,18 +42,23 @@ TEST(NodeletAlign, RelativeModelIsMetricAndAlignNoneIsRefused) {
   ASSERT_EQ(d.image->encoding, "32FC1");
   const float* z = reinterpret_cast<const float*>(d.image->data.data());
   const double pitch = 70.0 * kDeg;
-  int checked = 0;
+  std::vector<double> ratios;
   for (int v = 16; v < 24; ++v) {
     const double s = std::sin(pitch) * (v - 11.5) / 25.0 + std::cos(pitch);
     const double floor = 1.2 / s;
     if (floor > 9.0) continue;
     for (int u = 0; u < 32; u += 5) {
-      // 2 % noise per pixel (the stand-in's) plus the filtered fit: measured within 3 %; bound 8 %.
-      EXPECT_NEAR(z[v * 32 + u] / floor, 1.0, 0.08) << "pixel " << u << "," << v;
-      ++checked;
+      // Each pixel carries the stand-in's own noise (Gaussian, 2 % of its disparity): 15 % is 7 sigma.
+      EXPECT_NEAR(z[v * 32 + u] / floor, 1.0, 0.15) << "pixel " << u << "," << v;
+      ratios.push_back(z[v * 32 + u] / floor);
     }
   }
-  EXPECT_GT(checked, 20);
+  ASSERT_GT(ratios.size(), 20u);
+  // The scale itself shows in the median over the pixels: measured 0.993-1.009 in 9 runs; bound 4 %.
+  std::nth_element(ratios.begin(), ratios.begin() + ratios.size() / 2, ratios.end());
+  const double median = ratios[ratios.size() / 2];
+  std::cout << "aligned floor / true floor, median of " << ratios.size() << " pixels: " << median << "\n";
+  EXPECT_NEAR(median, 1.0, 0.04);
   DiagStatus s;
   ASSERT_TRUE(publishUntil([&] {
     s = diag.get("camera/pose_aware_depth");
