@@ -68,8 +68,7 @@ FramePipeline::FramePipeline(const FramePipelineConfig& config) : config_(config
     throw InputError("align_smoothing_s must be >= 0 s (0: no smoothing), got " +
                      std::to_string(config_.align_smoothing_s));
   }
-  validateFloorScaleMinSupport(config_.floor_scale_guard.min_support_fraction, "floor_scale_min_support");
-  floor_scale_min_support_ = config_.floor_scale_guard.min_support_fraction;
+  setFloorScaleMinSupport(config_.floor_scale_guard.min_support_fraction);
   prior_at_start_ = aligning_;
   align_filter_.reset(
       new AlignmentFilter(config_.align_smoothing_s, 5.0, parseAlignmentPooling(config_.align_pooling)));

@@ -28,10 +28,9 @@ void validateFloorScaleMinSupport(double fraction, const std::string& name) {
 }
 
 FloorScaleDecision decideFloorScale(const FloorAlignmentResult& fit, int pixels, const FloorScaleGuard& g) {
-  if (!(g.min_scale > 0 && g.max_scale >= g.min_scale && std::isfinite(g.max_scale) &&
-        g.min_support_fraction >= 0 && g.min_support_fraction <= 1 && g.max_residual_rel >= 0)) {
-    throw InputError("floor_scale guard: need 0 < min_scale <= max_scale (finite), 0 <= min_support_fraction <= 1 "
-                     "and max_residual_rel >= 0");
+  validateFloorScaleMinSupport(g.min_support_fraction, "floor_scale guard min_support_fraction");
+  if (!(g.min_scale > 0 && g.max_scale >= g.min_scale && std::isfinite(g.max_scale) && g.max_residual_rel >= 0)) {
+    throw InputError("floor_scale guard: need 0 < min_scale <= max_scale (finite) and max_residual_rel >= 0");
   }
   FloorScaleDecision d;
   std::ostringstream o;
