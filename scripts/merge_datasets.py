@@ -9,7 +9,10 @@ links to the sources' (a copy with --copy or where a link is impossible), so the
 disk. Each split list named in --splits (default train,val,test) that a source has is merged into
 splits/NAME.txt, renumbered. meta.json records every source's meta.json (under "sources", with the
 SHA-256 of its frames.csv) and a dataset_id built from them, which model contracts record. All sources
-must share the intrinsics (meta.json "intrinsics"); the merge refuses otherwise.
+must be of one camera: every frame's intrinsics (frames.csv fx, fy, cx, cy, width_px, height_px) must be
+those of the first source's first frame; the merge refuses otherwise. The check reads the frames, not
+meta.json's "intrinsics", which `padepth synth` writes and `padepth bag-to-dataset` leaves null: a
+robot's recording merges with generated frames of the same camera (the rehearsal of docs/ROBOT_DATA.md).
 
 The robot recipe's second stage (scripts/train_robot_models.sh) trains on Natural + Uniform merged so.
 """
@@ -35,6 +38,25 @@ def read_list(path):
             if t and not t.startswith("#"):
                 ids.append(int(t))
     return ids
+
+
+INTRINSICS = ("fx", "fy", "cx", "cy", "width_px", "height_px")
+
+
+def frame_camera(src, header, row):
+    """The row's intrinsics as a tuple of floats, in INTRINSICS order."""
+    try:
+        return tuple(float(row[header.index(k)]) for k in INTRINSICS)
+    except (ValueError, IndexError):
+        fail(f"{src}/frames.csv: frame {row[0] if row else '?'} has no readable {', '.join(INTRINSICS)}")
+
+
+def same_camera(a, b):
+    return all(abs(x - y) <= 1e-6 * max(1.0, abs(x)) for x, y in zip(a, b))
+
+
+def describe(camera):
+    return ", ".join(f"{k} {v:g}" for k, v in zip(INTRINSICS, camera))
 
 
 def link_or_copy(src, dst, copy):
@@ -74,11 +96,24 @@ def main():
             header = rows[0]
         elif rows[0] != header:
             fail(f"{src}/frames.csv: its columns differ from {a.sources[0]}/frames.csv")
+        missing = [k for k in INTRINSICS if k not in header]
+        if missing:
+            fail(f"{src}/frames.csv: no column {', '.join(missing)} (docs/DATASET.md)")
         rows_per_source.append(rows[1:])
-    intr = [m.get("intrinsics") for m in metas]
-    for src, i in zip(a.sources, intr):
-        if i != intr[0]:
-            fail(f"{src}: intrinsics {i} differ from {a.sources[0]}'s {intr[0]}; merge folders of one camera")
+    camera = None
+    for src, rows in zip(a.sources, rows_per_source):
+        for r in rows:
+            c = frame_camera(src, header, r)
+            if camera is None:
+                camera, first = c, f"{a.sources[0]} frame {r[0]}"
+            elif not same_camera(c, camera):
+                fail(f"{src}: frame {r[0]} has intrinsics ({describe(c)}) that differ from {first}'s "
+                     f"({describe(camera)}); merge folders of one camera, or re-render / re-import one of them")
+    # meta.json's summary of the camera: a source's own where it has one, else built from the frames.
+    intr = next((m["intrinsics"] for m in metas if m.get("intrinsics")), None)
+    if intr is None and camera is not None:
+        intr = {"cx": camera[2], "cy": camera[3], "fx": camera[0], "fy": camera[1],
+                "height": int(camera[5]), "width": int(camera[4])}
 
     tmp = a.out + ".tmp"
     shutil.rmtree(tmp, ignore_errors=True)
@@ -125,7 +160,7 @@ def main():
     ident = hashlib.sha256("".join(s["frames_csv_sha256"] for s in sources_meta).encode()).hexdigest()[:16]
     meta = {k: metas[0][k] for k in ("depth", "format", "format_version", "rgb") if k in metas[0]}
     meta.update({"dataset_id": "merged-" + "+".join(s["name"] for s in sources_meta) + "-" + ident,
-                 "frames": len(out_rows), "generator": "scripts/merge_datasets.py", "intrinsics": intr[0],
+                 "frames": len(out_rows), "generator": "scripts/merge_datasets.py", "intrinsics": intr,
                  "splits": merged_splits, "sources": sources_meta})
     with open(os.path.join(tmp, "meta.json"), "w", encoding="utf-8") as f:
         json.dump(meta, f, indent=2)

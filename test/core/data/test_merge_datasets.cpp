@@ -11,6 +11,7 @@
 #include <string>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "../../common/shell_command.h"
 #include "pose_aware_depth/core/data/dataset_io.h"
@@ -116,6 +117,46 @@ TEST_F(MergeDatasets, RefusesOtherIntrinsicsAndAnExistingOutput) {
   r = merge(root_ + "/from_nothing", quote(root_ + "/no_such_folder"));
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.output.find("no frames.csv"), std::string::npos) << r.output;
+}
+
+// `padepth bag-to-dataset` writes meta.json with "intrinsics": null (each frame carries its own in
+// frames.csv), so the camera check reads the frames: such a folder merges with generated frames of the
+// same camera, and is refused beside another camera all the same.
+TEST_F(MergeDatasets, TheCameraCheckReadsTheFramesNotMetaJson) {
+  for (const char* name : {"natural", "other_camera"}) {
+    const std::string copy = root_ + "/" + name + "_null_meta";
+    fs::remove_all(copy);
+    fs::copy(root_ + "/" + name, copy, fs::copy_options::recursive);
+    const auto r = runCommand("/usr/bin/python3 -c \"import json,sys; p=sys.argv[1]; j=json.load(open(p)); "
+                              "j['intrinsics']=None; json.dump(j,open(p,'w'))\" " +
+                                  quote(copy + "/meta.json"),
+                              root_ + "/null_meta.log");
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    ASSERT_NE(readText(copy + "/meta.json").find("\"intrinsics\": null"), std::string::npos);
+  }
+  const std::string out = root_ + "/merged_null_meta";
+  auto r = merge(out, quote(root_ + "/natural_null_meta") + " " + quote(root_ + "/uniform"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const pad::DatasetReader m(out), u(root_ + "/uniform");
+  ASSERT_EQ(m.records().size(), 12u);
+  EXPECT_EQ(m.records()[6].intrinsics.fx, u.records()[0].intrinsics.fx);
+  // The merged meta.json summarises the camera again (here from the second source's meta.json).
+  const nlohmann::json meta = nlohmann::json::parse(readText(out + "/meta.json"));
+  ASSERT_TRUE(meta["intrinsics"].is_object()) << meta.dump().substr(0, 400);
+  EXPECT_EQ(meta["intrinsics"]["fx"].get<double>(), u.records()[0].intrinsics.fx);
+  EXPECT_EQ(meta["intrinsics"]["width"].get<int>(), 64);
+  // With no source's meta.json to take it from, the summary is built from the frames.
+  r = merge(root_ + "/merged_frames_only", quote(root_ + "/natural_null_meta"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json alone = nlohmann::json::parse(readText(root_ + "/merged_frames_only/meta.json"));
+  ASSERT_TRUE(alone["intrinsics"].is_object()) << alone.dump().substr(0, 400);
+  EXPECT_EQ(alone["intrinsics"]["fx"].get<double>(), m.records()[0].intrinsics.fx);
+  EXPECT_EQ(alone["intrinsics"]["height"].get<int>(), 48);
+
+  r = merge(root_ + "/refused_null_meta", quote(root_ + "/natural") + " " + quote(root_ + "/other_camera_null_meta"));
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("other_camera_null_meta: frame 0 has intrinsics (fx 50"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(root_ + "/refused_null_meta"));
 }
 
 }  // namespace
