@@ -36,12 +36,12 @@ Eigen::Vector3d freePosition(const pad::Scene& s, double height, std::uint64_t s
 
 }  // namespace
 
-// Measured with the robot-recipe default_cpp_pda.pt (24 views, 160x120, the 12 rooms of seed 18, camera
-// 1.3 m up, pitch 90 and 80 deg, roll 3 deg): per-view median relative range error 0.13-1.55, pooled
-// median 0.454 (p90 0.912), pooled median absolute error 1.15 m (p90 2.9 m); every bin with a
-// ground-truth return has a predicted one. The rooms differ a lot, so fewer views say little: the first
-// 6 of these gave a pooled median of 0.39 on their own. (default_cpp_pda retrained on furnished rooms,
-// docs/FURNISHED_ROOMS.md: 0.467, p90 0.744.) The scan keeps the nearest point per bearing, so it
+// Measured with the robot-recipe default_cpp_pda.pt trained on both room kinds (24 views, 160x120, the
+// 12 rooms of seed 18, camera 1.3 m up, pitch 90 and 80 deg, roll 3 deg): per-view median relative
+// range error 0.07-0.78, pooled median 0.467 (p90 0.744), pooled median absolute error 0.98 m (p90 3.0
+// m); every bin with a ground-truth return has a predicted one. The rooms differ a lot, so fewer views
+// say little: the first 6 of these gave 0.53 on their own. (The model trained on procedural rooms
+// alone: 0.454, p90 0.912, 1.15 m; its first 6 views 0.39.) The scan keeps the nearest point per bearing, so it
 // inherits the depth's underestimates. Bounds: pooled median relative error < 0.50, p90 < 1.0, returns
 // in >= 90 % of the truth's bins.
 TEST(ObstacleScanModel, ShippedModelScanErrorIsReported) {

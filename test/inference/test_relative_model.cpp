@@ -326,21 +326,23 @@ TEST(ModelOutputKinds, FloorAlignmentMakesTheStandInMetric) {
   std::cout << "stand-in a = " << f.a << ", b = " << f.b << ": metric model AbsRel " << m << ", stand-in floor-aligned "
             << a << " (coverage " << coverage << ", " << floor["alignment"]["frames_refused"] << " frames refused), "
             << "lsq oracle " << l << ", unaligned " << un << "\n";
-  // Measured with the robot-recipe default_vanilla.pt (0.25-10 m, log) on these 36 frames: metric model
-  // 0.354, stand-in floor-aligned 0.232 at coverage 0.387 (22 frames refused), lsq oracle 0.152 (1.53x),
-  // unaligned 1.05. The fit before the plane test and the 8 % band gave 0.413 at coverage 0.58: it also
-  // "fitted" frames that show no floor (the set's pitch reaches 150 deg; walls the network bends into a
-  // floor-like gradient passed the band), which the plane test now refuses by design. So the error
-  // fell by 44 % and the coverage with it (docs/FLOOR_ALIGNMENT.md). The per-frame [0, 1]
+  // Measured with the robot-recipe default_vanilla.pt trained on procedural and furnished rooms (0.25-10
+  // m, log) on these 36 frames: metric model 0.357, stand-in floor-aligned 0.256 at coverage 0.315 (25
+  // frames refused), lsq oracle 0.156 (1.64x), unaligned 0.97. (The model trained on procedural rooms
+  // alone: 0.354, 0.232 at 0.387, 0.152, 1.05.) With that model the fit before the plane test and the
+  // 8 % band gave 0.413 at coverage 0.58: it also "fitted" frames that show no floor (the set's pitch
+  // reaches 150 deg; walls the network bends into a floor-like gradient passed the band), which the
+  // plane test now refuses by design. So the error fell by 44 % and the coverage with it
+  // (docs/FLOOR_ALIGNMENT.md). The per-frame [0, 1]
   // normalisation removes a and b up to float rounding; margins 0.02 (AbsRel) and 0.04 (coverage: about
   // one frame's share) leave room for it and for thread-count rounding.
-  EXPECT_NEAR(a, 0.232, 0.02);
-  EXPECT_NEAR(coverage, 0.387, 0.04);
+  EXPECT_NEAR(a, 0.256, 0.02);
+  EXPECT_NEAR(coverage, 0.315, 0.04);
   // The improvement itself: now better than the metric model it wraps, and within 1.7x the oracle.
   EXPECT_LT(a, 0.75 * m);
   EXPECT_LT(a, 1.7 * l);
   EXPECT_EQ(floor["alignment"]["mode"], "floor");
-  // Without alignment the same output is useless: far worse than the metric model (measured 2.9x).
+  // Without alignment the same output is useless: far worse than the metric model (measured 2.7x).
   EXPECT_GT(un, 1.5 * m);
   // Refused frames are uncovered, not scored.
   EXPECT_LT(coverage, metric["metrics"]["coverage"].get<double>() + 1e-9);
@@ -436,13 +438,12 @@ TEST(ModelOutputKinds, FloorScaleIsForMetricModels) {
   int applied = verdicts.value("applied", 0), total = 0;
   for (const auto& kv : verdicts.items()) total += kv.value().get<int>();
   EXPECT_EQ(total, 36);
-  // Measured on these 36 frames (the model is deterministic): AbsRel 0.3540 against 0.3542 unaligned
-  // (-0.1 %), the correction applied on 1 frame (28 fits refused, 7 weak; with the guard's earlier 5 %
-  // minimum 0.3493 on 3 frames). The target: not worse than unaligned by more than 2 %; margins: 0.005
-  // on AbsRel, 2 frames.
-  EXPECT_NEAR(a, 0.3540, 0.005);
+  // Measured on these 36 frames (the model is deterministic): AbsRel 0.3468 against 0.3566 unaligned
+  // (-2.8 %), the correction applied on 3 frames (25 fits refused, 8 weak). The target: not worse than
+  // unaligned by more than 2 %; margins: 0.005 on AbsRel, 2 frames.
+  EXPECT_NEAR(a, 0.3468, 0.005);
   EXPECT_LE(a, 1.02 * un);
-  EXPECT_NEAR(applied, 1, 2);
+  EXPECT_NEAR(applied, 3, 2);
   // The model's own floor against the rest of its view (docs/FLOOR_ALIGNMENT.md, diagnosis point 2).
   ASSERT_TRUE(fs["alignment"]["diagnostics"].contains("median_model_log_error"));
   for (const json& fr : fs["frames"]) {

@@ -61,11 +61,12 @@ json scoreShipped(const std::string& model, const std::string& data, const std::
   return readJson(out)["metrics"];
 }
 
-// Measured (600 frames, 20 rooms, 1-10 m, pooled): CPP + PDA AbsRel 0.254, delta1 0.522; RGB-only
-// 0.289, 0.438 (12 % lower AbsRel for the pose-aware model; the 320x240 robot test set: 0.256 / 0.290).
-// The shipped pair trains on Uniform poses too, so the RGB-only model has seen such views and the gap
-// is the robot recipe's, not the paper's Natural-only one (models/README.md). Bounds: the pose-aware
-// model at least 6 % below, each model within measured + 0.03.
+// Measured (600 frames, 20 rooms, 1-10 m, pooled) with the pair trained on procedural and furnished
+// rooms: CPP + PDA AbsRel 0.240, delta1 0.516; RGB-only 0.271, 0.456 (11 % lower AbsRel for the
+// pose-aware model; the 320x240 robot test set: 0.239 / 0.271). The pair trained on procedural rooms
+// alone: 0.254 / 0.289. The shipped pair trains on Uniform poses too, so the RGB-only model has seen such
+// views and the gap is the robot recipe's, not the paper's Natural-only one (models/README.md). Bounds:
+// the pose-aware model at least 6 % below, each model within measured + 0.03 (the earlier pair's).
 TEST(ShippedDepthModels, PoseAwareBeatsRgbOnlyOnUniformPoses) {
   std::string list;
   const std::string data = renderUniform("shipped_uniform", 600, 160, 120, 150, &list);
@@ -87,17 +88,18 @@ TEST(ShippedDepthModels, PoseAwareBeatsRgbOnlyOnUniformPoses) {
 // The quality model (models/quality_cpp_pda.pt: the fast model's weights at 256x192, fine-tuned there
 // in two cosine cycles) against the fast one on frames rendered at the quality model's input size
 // (fx 240: the robot test's field of view), each model resizing to its own input. Measured (200 frames,
-// 7 rooms, pooled): over the models' range 0.25-10 m quality AbsRel 0.336, fast 0.380 (12 % lower);
-// over 1-10 m 0.244 and 0.261 (6 % lower); 187 frames have depth in 1-10 m. Bounds: the quality model
-// at least 6 % below the fast one over 0.25-10 m and 2 % below over 1-10 m, within measured + 0.03.
-TEST(ShippedDepthModels, QualityModelBeatsTheFastOneAtItsInputSize) {
+// 7 rooms, pooled): over the models' range 0.25-10 m quality AbsRel 0.310, fast 0.315 (ratio 0.984);
+// over 1-10 m 0.229 and 0.231 (0.991); 187 frames have depth in 1-10 m. The retrained fast model is as
+// good as the quality one on procedural rooms (models/README.md), so the bound is level, not a lead:
+// the quality model at most 1 % above the fast one, within measured + 0.03.
+TEST(ShippedDepthModels, QualityModelIsAtLeastLevelWithTheFastOneAtItsInputSize) {
   std::string list;
   const std::string data = renderUniform("shipped_uniform_256", 200, 256, 192, 240, &list);
   struct Range {
     const char* range;
     double measured, max_ratio;
   };
-  for (const Range& r : {Range{"0.25,10", 0.336, 0.94}, Range{"1,10", 0.244, 0.98}}) {
+  for (const Range& r : {Range{"0.25,10", 0.310, 1.01}, Range{"1,10", 0.229, 1.01}}) {
     const json quality = scoreShipped("quality_cpp_pda", data, list, r.range);
     const json fast = scoreShipped("default_cpp_pda", data, list, r.range);
     const double a_q = quality["pooled"]["abs_rel"].get<double>(), a_f = fast["pooled"]["abs_rel"].get<double>();

@@ -97,15 +97,17 @@ Scored run(bool flip, double min_confidence, const std::vector<DepthConfidenceOp
 }
 
 // Measured on 12 frames (160x120, 228598 pixels with ground truth in [1, 10] m), AUROC against
-// |rel. error| <= 25 %, each factor on the same pixels. The robot-recipe default_cpp_pda.pt (44 % of
-// the pixels off by more than 25 %): floor + range alone (the confidence before the front and edge
-// factors) 0.500; with front 0.643; with edge 0.556; the plain confidence (the defaults: floor, front,
-// edge, range) 0.650; with the flip 0.636. The factor scales were chosen on the 1-10 m demonstrator it
+// |rel. error| <= 25 %, each factor on the same pixels. The robot-recipe default_cpp_pda.pt trained on
+// both room kinds (25 % of the pixels off by more than 25 %): floor + range alone (the confidence
+// before the front and edge factors) 0.501; with front 0.631; with edge 0.548; the plain confidence
+// (the defaults: floor, front, edge, range) 0.637; with the flip 0.647. The one trained on procedural
+// rooms alone (44 % off): 0.500, 0.643, 0.556, 0.650, 0.636. The factor scales were chosen on the 1-10 m demonstrator it
 // replaced (53 % off): floor + range 0.500; front (scale 0.6) 0.664; edge (scale 0.3, 3 x 3) 0.557
 // (5 x 5: 0.561, 7 x 7: 0.566); plain 0.670 (front scales 0.3 and 1.2: 0.669 and 0.669; edge scales
 // 0.1 and 1.0: 0.666 and 0.668); flip 0.682. Bounds: plain 0.63, the plain one above floor + range
-// alone by 0.1, the flip 0.60. min_confidence 0.5 with the flip: measured to keep 33.8 % of the pixels
-// (77278 of 228598; the demonstrator: 45.6 %); every blanked one is NaN, none is 0.
+// alone by 0.1, the flip 0.60. min_confidence 0.5 with the flip: measured to keep 43.2 % of the pixels
+// (98755 of 228598; the procedural-room model 33.8 %, the demonstrator 45.6 %); every blanked one is
+// NaN, none is 0.
 TEST(Confidence, RanksPixelsByErrorAndMinConfidenceBlanksToNaN) {
   DepthConfidenceOptions old_factors, front_only, edge_only;
   old_factors.front_scale = 0.0;
@@ -144,13 +146,13 @@ TEST(Confidence, RanksPixelsByErrorAndMinConfidenceBlanksToNaN) {
 // presets (the Natural, ScanNet-like and Uniform trajectories, 4 rooms each, 24 frames 1 s apart, no
 // pooling over time so that each frame stands on its own fit). The same pixels are ranked by the
 // confidence with the factor (the pipeline's) and without it (align_support_full 0).
-// Measured (models/default_cpp_pda.pt, 288 frames, 5.03 M pixels with ground truth in [1, 10] m):
-// 0.615 with the factor, 0.567 without (63 frames corrected by the floor_scale guard). With the guard's
-// earlier 5 % support minimum: 0.614 and 0.563; the factor at full support 0.1 / 0.3: 0.613 / 0.612; with
-// align_floor 0 (a frame without floor support blanked whole): 0.618. Only on the frames whose scale
-// came from the floor (fitted or held; the others keep the confidence without it): 0.566. The
-// default_cpp_pda retrained on both room kinds (docs/FURNISHED_ROOMS.md): 0.583 with, 0.554 without (95
-// frames corrected; with the 5 % minimum 0.570 and 0.541).
+// Measured (models/default_cpp_pda.pt, trained on both room kinds, 288 frames, 5.03 M pixels with ground
+// truth in [1, 10] m): 0.583 with the factor, 0.554 without (95 frames corrected by the floor_scale
+// guard; with its earlier 5 % support minimum 0.570 and 0.541). The model trained on procedural rooms
+// alone: 0.615 and 0.567 (63 frames); with the 5 % minimum 0.614 and 0.563; the factor at full support
+// 0.1 / 0.3: 0.613 / 0.612; with align_floor 0 (a frame without floor support blanked whole): 0.618;
+// only on the frames whose scale came from the floor (fitted or held; the others keep the confidence
+// without it): 0.566.
 // Bounds: with > without + 0.02.
 TEST(Confidence, AlignmentFactorRanksFramesByTheirFloorSupport) {
   std::vector<std::pair<float, bool>> with, without;

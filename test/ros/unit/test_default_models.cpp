@@ -41,17 +41,16 @@ TEST(DefaultModels, DepthNearGroundTruthThroughThePipeline) {
   std::printf("[ default models ] imu pose: CPP + PDA AbsRel %.3f, delta3 %.3f, RMSE %.3f m; RGB-only AbsRel %.3f\n",
               cpp["pooled"]["abs_rel"].get<double>(), cpp["pooled"]["delta3"].get<double>(),
               cpp["pooled"]["rmse"].get<double>(), vanilla["pooled"]["abs_rel"].get<double>());
-  // Measured (3 s hand-held sequence, 160x120, pose from the simulated IMU): CPP + PDA AbsRel 0.249,
-  // delta3 0.973, RMSE 0.617 m; RGB-only AbsRel 0.217. (The 1-10 m demonstrators they replaced: 0.468,
-  // 0.847, 1.0 m; RGB-only 0.702: those were trained on Natural poses only, this sequence's are not
-  // unlike the robot models' training poses, and on it the RGB-only twin is the better one.) Bounds:
-  // measured + 0.05 (AbsRel), - 0.03 (delta3), + 0.1 m (RMSE).
-  EXPECT_LT(cpp["pooled"]["abs_rel"].get<double>(), 0.30) << cpp.dump();
-  EXPECT_GT(cpp["pooled"]["delta3"].get<double>(), 0.94) << cpp.dump();
-  EXPECT_LT(cpp["pooled"]["rmse"].get<double>(), 0.72) << cpp.dump();
-  EXPECT_LT(vanilla["pooled"]["abs_rel"].get<double>(), 0.27) << vanilla.dump();
+  // Measured (3 s hand-held sequence, 160x120, pose from the simulated IMU): CPP + PDA AbsRel 0.192,
+  // delta3 0.994, RMSE 0.542 m; RGB-only AbsRel 0.230. (The pair trained on procedural rooms alone:
+  // 0.249, 0.973, 0.617 m; RGB-only 0.217. The 1-10 m demonstrators before them: 0.468, 0.847, 1.0 m;
+  // RGB-only 0.702.) Bounds: measured + 0.05 (AbsRel), - 0.03 (delta3), + 0.1 m (RMSE).
+  EXPECT_LT(cpp["pooled"]["abs_rel"].get<double>(), 0.24) << cpp.dump();
+  EXPECT_GT(cpp["pooled"]["delta3"].get<double>(), 0.96) << cpp.dump();
+  EXPECT_LT(cpp["pooled"]["rmse"].get<double>(), 0.64) << cpp.dump();
+  EXPECT_LT(vanilla["pooled"]["abs_rel"].get<double>(), 0.28) << vanilla.dump();
 
-  // The tf pose gives nearly the same depth (IMU prior error about 1 deg): measured AbsRel 0.259.
+  // The tf pose gives nearly the same depth (IMU prior error about 1 deg): measured AbsRel 0.191.
   const json t = runBagEval(s.bag, " --model " + models_dir + "default_cpp_pda.pt", "tf",
                             bagtest::scratchDir() + "/default_models_tf");
   std::printf("[ default models ] tf pose: CPP + PDA AbsRel %.3f\n",
