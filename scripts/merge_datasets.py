@@ -43,10 +43,10 @@ def read_list(path):
 INTRINSICS = ("fx", "fy", "cx", "cy", "width_px", "height_px")
 
 
-def frame_camera(src, header, row):
-    """The row's intrinsics as a tuple of floats, in INTRINSICS order."""
+def frame_camera(src, columns, row):
+    """The row's intrinsics as a tuple of floats, in INTRINSICS order (columns: their indices)."""
     try:
-        return tuple(float(row[header.index(k)]) for k in INTRINSICS)
+        return tuple(float(row[c]) for c in columns)
     except (ValueError, IndexError):
         fail(f"{src}/frames.csv: frame {row[0] if row else '?'} has no readable {', '.join(INTRINSICS)}")
 
@@ -96,14 +96,16 @@ def main():
             header = rows[0]
         elif rows[0] != header:
             fail(f"{src}/frames.csv: its columns differ from {a.sources[0]}/frames.csv")
-        missing = [k for k in INTRINSICS if k not in header]
-        if missing:
-            fail(f"{src}/frames.csv: no column {', '.join(missing)} (docs/DATASET.md)")
         rows_per_source.append(rows[1:])
+    # Every source has the first one's columns (checked above), so one lookup serves all rows.
+    missing = [k for k in INTRINSICS if k not in header]
+    if missing:
+        fail(f"{a.sources[0]}/frames.csv: no column {', '.join(missing)} (docs/DATASET.md)")
+    columns = [header.index(k) for k in INTRINSICS]
     camera = None
     for src, rows in zip(a.sources, rows_per_source):
         for r in rows:
-            c = frame_camera(src, header, r)
+            c = frame_camera(src, columns, r)
             if camera is None:
                 camera, first = c, f"{a.sources[0]} frame {r[0]}"
             elif not same_camera(c, camera):
