@@ -265,6 +265,10 @@ if(CATKIN_ENABLE_TESTING)
       PADEPTH_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/test/data"
       PADEPTH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
       PADEPTH_EXE="${CATKIN_DEVEL_PREFIX}/lib/${PROJECT_NAME}/padepth")
+    if(PADEPTH_FURNITURE_FOUND)
+      # The shipped quality model's furnished-room test renders with the furniture generator.
+      target_compile_definitions(test_inference PRIVATE PADEPTH_FURNITURE_FOUND)
+    endif()
     add_dependencies(test_inference padepth)
   endif()
 

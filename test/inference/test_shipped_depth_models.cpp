@@ -1,6 +1,7 @@
 // The shipped depth models (models/default_cpp_pda.pt, default_vanilla.pt, quality_cpp_pda.pt) on
 // Uniform poses, the pose distribution a robot's camera meets: the pose-aware model must beat its
-// RGB-only twin there, and the quality model the fast one.
+// RGB-only twin there, and the quality model be level with the fast one, and ahead of it near the
+// camera in furnished rooms.
 //
 // Fixture: `padepth synth --preset uniform --count 600 --seed 24` at 160x120 (fx 150), the robot test
 // set's poses and rooms at the models' input size; every frame scored over 1-10 m (the issue's
@@ -31,14 +32,16 @@ namespace fs = std::filesystem;
 
 const std::string kModels = std::string(PADEPTH_SOURCE_DIR) + "/models/";
 
-// Renders `synth --preset uniform --count N --seed 24` at W x H (the robot Uniform test's rooms and
-// poses) into the scratch folder; returns the folder, and the list of all its frames in *list.
-std::string renderUniform(const std::string& name, int count, int width, int height, double fx, std::string* list) {
+// Renders `synth --preset uniform --count N --seed 24 --scenes SCENES` at W x H (the robot Uniform
+// test's poses, and its rooms for procedural scenes) into the scratch folder; returns the folder, and
+// the list of all its frames in *list.
+std::string renderUniform(const std::string& name, int count, int width, int height, double fx, std::string* list,
+                          const std::string& scenes = "procedural") {
   const std::string data = scratch(name);
   const eval_test::CommandResult r =
       runPadepth("synth --preset uniform --count " + std::to_string(count) + " --seed 24 --width " +
                  std::to_string(width) + " --height " + std::to_string(height) + " --fx " + std::to_string(fx) +
-                 " --threads 1 --quiet --out " + quote(data));
+                 " --scenes " + scenes + " --threads 1 --quiet --out " + quote(data));
   EXPECT_EQ(r.exit_code, 0) << r.output;
   std::vector<std::int64_t> ids;
   const DatasetReader reader(data);
@@ -112,6 +115,33 @@ TEST(ShippedDepthModels, QualityModelIsAtLeastLevelWithTheFastOneAtItsInputSize)
     EXPECT_LT(a_q, r.measured + 0.03) << r.range;
   }
 }
+
+#ifdef PADEPTH_FURNITURE_FOUND
+// Where the quality model leads: near the camera in furnished rooms (docs/FURNISHED_ROOMS.md), the same
+// 200 Uniform poses at 256x192 rendered in furnished rooms. Measured (pooled): over 0.25-1 m quality
+// AbsRel 0.556, fast 0.627 (ratio 0.886; 129 frames have depth there); over 0.25-10 m 0.316 and 0.337
+// (0.939); over 1-10 m the two are level (0.227 and 0.228). Bounds: the quality model at least 6 %
+// below the fast one over 0.25-1 m and 2 % below over 0.25-10 m, within measured + 0.03.
+TEST(ShippedDepthModels, QualityModelLeadsNearTheCameraInFurnishedRooms) {
+  std::string list;
+  const std::string data = renderUniform("shipped_furnished_256", 200, 256, 192, 240, &list, "furniture");
+  struct Range {
+    const char* range;
+    double measured, max_ratio;
+  };
+  for (const Range& r : {Range{"0.25,1", 0.556, 0.94}, Range{"0.25,10", 0.316, 0.98}}) {
+    const json quality = scoreShipped("quality_cpp_pda", data, list, r.range);
+    const json fast = scoreShipped("default_cpp_pda", data, list, r.range);
+    const double a_q = quality["pooled"]["abs_rel"].get<double>(), a_f = fast["pooled"]["abs_rel"].get<double>();
+    std::printf("[ shipped pair ] furnished Uniform %s m at 256x192: quality AbsRel %.3f; fast AbsRel %.3f\n", r.range,
+                a_q, a_f);
+    EXPECT_EQ(quality["frames_used"].get<int>(), fast["frames_used"].get<int>()) << r.range;
+    EXPECT_GT(quality["frames_used"].get<int>(), 120) << r.range;
+    EXPECT_LT(a_q, r.max_ratio * a_f) << r.range;
+    EXPECT_LT(a_q, r.measured + 0.03) << r.range;
+  }
+}
+#endif
 
 }  // namespace
 }  // namespace pose_aware_depth
