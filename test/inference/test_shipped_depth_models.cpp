@@ -9,6 +9,7 @@
 // scripts/train_robot_models.sh); retraining the models means re-measuring them.
 #include <cstdint>
 #include <cstdio>
+#include <initializer_list>
 #include <string>
 #include <vector>
 
@@ -88,32 +89,42 @@ TEST(ShippedDepthModels, PoseAwareBeatsRgbOnlyOnUniformPoses) {
   EXPECT_GT(cpp["pooled"]["delta1"].get<double>(), vanilla["pooled"]["delta1"].get<double>());
 }
 
+// A bound of the quality model against the fast one over one depth range ("MIN,MAX" in m): its AbsRel
+// at most max_ratio x the fast model's, and at most measured + 0.03.
+struct QualityBound {
+  const char* range;
+  double measured, max_ratio;
+};
+
+// The quality model against the fast one on every frame of DATA, each resizing to its own input; both
+// must score the same frames, more than MIN_FRAMES. WHAT names the set in the printed figures.
+void expectQualityBounds(const std::string& what, const std::string& data, const std::string& list,
+                         std::initializer_list<QualityBound> bounds, int min_frames) {
+  for (const QualityBound& b : bounds) {
+    const json quality = scoreShipped("quality_cpp_pda", data, list, b.range);
+    const json fast = scoreShipped("default_cpp_pda", data, list, b.range);
+    const double a_q = quality["pooled"]["abs_rel"].get<double>(), a_f = fast["pooled"]["abs_rel"].get<double>();
+    std::printf("[ shipped pair ] %s %s m at 256x192: quality AbsRel %.3f delta1 %.3f; fast AbsRel %.3f delta1 %.3f\n",
+                what.c_str(), b.range, a_q, quality["pooled"]["delta1"].get<double>(), a_f,
+                fast["pooled"]["delta1"].get<double>());
+    EXPECT_EQ(quality["frames_used"].get<int>(), fast["frames_used"].get<int>()) << b.range;
+    EXPECT_GT(quality["frames_used"].get<int>(), min_frames) << b.range;
+    EXPECT_LT(a_q, b.max_ratio * a_f) << b.range;
+    EXPECT_LT(a_q, b.measured + 0.03) << b.range;
+  }
+}
+
 // The quality model (models/quality_cpp_pda.pt: the fast model's weights at 256x192, fine-tuned there
 // in two cosine cycles) against the fast one on frames rendered at the quality model's input size
-// (fx 240: the robot test's field of view), each model resizing to its own input. Measured (200 frames,
-// 7 rooms, pooled): over the models' range 0.25-10 m quality AbsRel 0.310, fast 0.315 (ratio 0.984);
-// over 1-10 m 0.229 and 0.231 (0.991); 187 frames have depth in 1-10 m. The retrained fast model is as
-// good as the quality one on procedural rooms (models/README.md), so the bound is level, not a lead:
-// the quality model at most 1 % above the fast one, within measured + 0.03.
+// (fx 240: the robot test's field of view). Measured (200 frames, 7 rooms, pooled): over the models'
+// range 0.25-10 m quality AbsRel 0.310, fast 0.315 (ratio 0.984); over 1-10 m 0.229 and 0.231 (0.991);
+// 187 frames have depth in 1-10 m. The retrained fast model is as good as the quality one on procedural
+// rooms (models/README.md), so the bound is level, not a lead: the quality model at most 1 % above the
+// fast one.
 TEST(ShippedDepthModels, QualityModelIsAtLeastLevelWithTheFastOneAtItsInputSize) {
   std::string list;
   const std::string data = renderUniform("shipped_uniform_256", 200, 256, 192, 240, &list);
-  struct Range {
-    const char* range;
-    double measured, max_ratio;
-  };
-  for (const Range& r : {Range{"0.25,10", 0.310, 1.01}, Range{"1,10", 0.229, 1.01}}) {
-    const json quality = scoreShipped("quality_cpp_pda", data, list, r.range);
-    const json fast = scoreShipped("default_cpp_pda", data, list, r.range);
-    const double a_q = quality["pooled"]["abs_rel"].get<double>(), a_f = fast["pooled"]["abs_rel"].get<double>();
-    std::printf("[ shipped pair ] Uniform %s m at 256x192: quality AbsRel %.3f delta1 %.3f; fast AbsRel %.3f delta1 "
-                "%.3f\n",
-                r.range, a_q, quality["pooled"]["delta1"].get<double>(), a_f, fast["pooled"]["delta1"].get<double>());
-    EXPECT_EQ(quality["frames_used"].get<int>(), fast["frames_used"].get<int>()) << r.range;
-    EXPECT_GT(quality["frames_used"].get<int>(), 180) << r.range;
-    EXPECT_LT(a_q, r.max_ratio * a_f) << r.range;
-    EXPECT_LT(a_q, r.measured + 0.03) << r.range;
-  }
+  expectQualityBounds("Uniform", data, list, {{"0.25,10", 0.310, 1.01}, {"1,10", 0.229, 1.01}}, 180);
 }
 
 #ifdef PADEPTH_FURNITURE_FOUND
@@ -121,25 +132,11 @@ TEST(ShippedDepthModels, QualityModelIsAtLeastLevelWithTheFastOneAtItsInputSize)
 // 200 Uniform poses at 256x192 rendered in furnished rooms. Measured (pooled): over 0.25-1 m quality
 // AbsRel 0.556, fast 0.627 (ratio 0.886; 129 frames have depth there); over 0.25-10 m 0.316 and 0.337
 // (0.939); over 1-10 m the two are level (0.227 and 0.228). Bounds: the quality model at least 6 %
-// below the fast one over 0.25-1 m and 2 % below over 0.25-10 m, within measured + 0.03.
+// below the fast one over 0.25-1 m and 2 % below over 0.25-10 m.
 TEST(ShippedDepthModels, QualityModelLeadsNearTheCameraInFurnishedRooms) {
   std::string list;
   const std::string data = renderUniform("shipped_furnished_256", 200, 256, 192, 240, &list, "furniture");
-  struct Range {
-    const char* range;
-    double measured, max_ratio;
-  };
-  for (const Range& r : {Range{"0.25,1", 0.556, 0.94}, Range{"0.25,10", 0.316, 0.98}}) {
-    const json quality = scoreShipped("quality_cpp_pda", data, list, r.range);
-    const json fast = scoreShipped("default_cpp_pda", data, list, r.range);
-    const double a_q = quality["pooled"]["abs_rel"].get<double>(), a_f = fast["pooled"]["abs_rel"].get<double>();
-    std::printf("[ shipped pair ] furnished Uniform %s m at 256x192: quality AbsRel %.3f; fast AbsRel %.3f\n", r.range,
-                a_q, a_f);
-    EXPECT_EQ(quality["frames_used"].get<int>(), fast["frames_used"].get<int>()) << r.range;
-    EXPECT_GT(quality["frames_used"].get<int>(), 120) << r.range;
-    EXPECT_LT(a_q, r.max_ratio * a_f) << r.range;
-    EXPECT_LT(a_q, r.measured + 0.03) << r.range;
-  }
+  expectQualityBounds("furnished Uniform", data, list, {{"0.25,1", 0.556, 0.94}, {"0.25,10", 0.316, 0.98}}, 120);
 }
 #endif
 
