@@ -333,9 +333,9 @@ TEST(ModelOutputKinds, FloorAlignmentMakesTheStandInMetric) {
   // 8 % band gave 0.413 at coverage 0.58: it also "fitted" frames that show no floor (the set's pitch
   // reaches 150 deg; walls the network bends into a floor-like gradient passed the band), which the
   // plane test now refuses by design. So the error fell by 44 % and the coverage with it
-  // (docs/FLOOR_ALIGNMENT.md). The per-frame [0, 1]
-  // normalisation removes a and b up to float rounding; margins 0.02 (AbsRel) and 0.04 (coverage: about
-  // one frame's share) leave room for it and for thread-count rounding.
+  // (docs/FLOOR_ALIGNMENT.md). The per-frame [0, 1] normalisation removes a and b up to float
+  // rounding; margins 0.02 (AbsRel) and 0.04 (coverage: about one frame's share) leave room for it and
+  // for thread-count rounding.
   EXPECT_NEAR(a, 0.256, 0.02);
   EXPECT_NEAR(coverage, 0.315, 0.04);
   // The improvement itself: now better than the metric model it wraps, and within 1.7x the oracle.

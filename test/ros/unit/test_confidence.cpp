@@ -101,13 +101,13 @@ Scored run(bool flip, double min_confidence, const std::vector<DepthConfidenceOp
 // both room kinds (25 % of the pixels off by more than 25 %): floor + range alone (the confidence
 // before the front and edge factors) 0.501; with front 0.631; with edge 0.548; the plain confidence
 // (the defaults: floor, front, edge, range) 0.637; with the flip 0.647. The one trained on procedural
-// rooms alone (44 % off): 0.500, 0.643, 0.556, 0.650, 0.636. The factor scales were chosen on the 1-10 m demonstrator it
-// replaced (53 % off): floor + range 0.500; front (scale 0.6) 0.664; edge (scale 0.3, 3 x 3) 0.557
-// (5 x 5: 0.561, 7 x 7: 0.566); plain 0.670 (front scales 0.3 and 1.2: 0.669 and 0.669; edge scales
-// 0.1 and 1.0: 0.666 and 0.668); flip 0.682. Bounds: plain 0.63, the plain one above floor + range
-// alone by 0.1, the flip 0.60. min_confidence 0.5 with the flip: measured to keep 43.2 % of the pixels
-// (98755 of 228598; the procedural-room model 33.8 %, the demonstrator 45.6 %); every blanked one is
-// NaN, none is 0.
+// rooms alone (44 % off): 0.500, 0.643, 0.556, 0.650, 0.636. The factor scales were chosen on the
+// 1-10 m demonstrator it replaced (53 % off): floor + range 0.500; front (scale 0.6) 0.664; edge
+// (scale 0.3, 3 x 3) 0.557 (5 x 5: 0.561, 7 x 7: 0.566); plain 0.670 (front scales 0.3 and 1.2: 0.669
+// and 0.669; edge scales 0.1 and 1.0: 0.666 and 0.668); flip 0.682. Bounds: plain 0.63, the plain one
+// above floor + range alone by 0.1, the flip 0.60. min_confidence 0.5 with the flip: measured to keep
+// 43.2 % of the pixels (98755 of 228598; the procedural-room model 33.8 %, the demonstrator 45.6 %);
+// every blanked one is NaN, none is 0.
 TEST(Confidence, RanksPixelsByErrorAndMinConfidenceBlanksToNaN) {
   DepthConfidenceOptions old_factors, front_only, edge_only;
   old_factors.front_scale = 0.0;

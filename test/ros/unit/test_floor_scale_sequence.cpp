@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <iostream>
+#include <optional>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -19,8 +20,10 @@ namespace {
 
 using nlohmann::json;
 
-// Pooled AbsRel of each model over 0.25-10 m, the prior from the simulated IMU.
-std::vector<double> absRel(const std::string& bag, const std::string& align, double min_support = -1.0) {
+// Pooled AbsRel of each model over 0.25-10 m, the prior from the simulated IMU; MIN_SUPPORT, when given,
+// replaces the floor_scale guard's default support minimum.
+std::vector<double> absRel(const std::string& bag, const std::string& align,
+                           std::optional<double> min_support = std::nullopt) {
   BagEvalOptions o;
   o.bag_path = bag;
   o.model_paths = {std::string(PADEPTH_SOURCE_DIR) + "/models/default_cpp_pda.pt",
@@ -30,7 +33,7 @@ std::vector<double> absRel(const std::string& bag, const std::string& align, dou
   o.pipeline.align = align;
   o.pipeline.align_pooling = "median";
   o.pipeline.align_smoothing_s = 5.0;
-  if (min_support >= 0.0) o.pipeline.floor_scale_guard.min_support_fraction = min_support;
+  if (min_support) o.pipeline.floor_scale_guard.min_support_fraction = *min_support;
   o.depth_min_m = 0.25;
   o.depth_max_m = 10.0;
   o.temp_dir = bagtest::scratchDir();
@@ -44,10 +47,10 @@ std::vector<double> absRel(const std::string& bag, const std::string& align, dou
 // Measured: unaligned 0.212 (shipped) and 0.386 (x1.3); floor_scale with median pooling at 5 s 0.213 and
 // 0.264: most fits reach 4-7 % of the image, short of the guard's 8 %, and 76 of the 200 frames keep
 // the model's own scale; the shipped model stays where it was and the shifted one loses 70 % of its
-// excess. With
-// floor_scale_min_support 0.03 every frame takes the floor's scale: 0.2255 and 0.2250. Bounds: the
-// shipped model within 2 % of its unaligned figure, the shifted one at least 60 % of the way back, and at
-// 0.03 the two within 2 % of each other and below the shifted model's own scale by a third.
+// excess. With floor_scale_min_support 0.03 every frame takes the floor's scale: 0.2255 and 0.2250.
+// Bounds: the shipped model within 2 % of its unaligned figure, the shifted one at least 60 % of the
+// way back, and at 0.03 the two within 2 % of each other and below the shifted model's own scale by a
+// third.
 TEST(FloorScaleSequence, RobotRunTakesTheFloorsScale) {
   SequenceBagParams p;
   p.preset = "robot";
